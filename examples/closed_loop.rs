@@ -1,0 +1,44 @@
+//! A real-loop example in Rust: DITSMPC (stable preset) driving the two-link arm, stepped by
+//! hand as a control loop would be, then the same through `simulate` for every law and preset.
+//!
+//! Run: `cargo run --release --example closed_loop`
+
+use ditsmpc::scenario::{Reference, Sinusoid};
+use ditsmpc::{simulate, Arm2, Controller, ControllerConfig, Method, Plant, Scenario};
+use nalgebra::Vector2;
+
+fn main() -> ditsmpc::Result<()> {
+    let terms = vec![
+        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
+        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+    ];
+    let scenario: Scenario = Scenario::from_json(&format!(
+        r#"{{"name": "sin-cos", "reference": {}, "duration": 300.0, "torque_noise_sigma": 1.0, "settling_time": 5.0}}"#,
+        serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).unwrap_or_default()
+    ))?;
+
+    // A hand-written loop: measure, step the controller, apply the torque to the arm.
+    let arm = Arm2::default();
+    let mut ctrl = Controller::new(arm, ControllerConfig::stable(Method::Ditsmpc))?;
+    let mut s = scenario.initial::<2>();
+    for k in 0..1000 {
+        let out = ctrl.step(&s, &scenario.reference_at(k), &scenario.reference_at(k + 1))?;
+        s = arm.step(&s, &out.tau, 0.01, 1);
+    }
+    let r = scenario.reference_at::<2>(1000);
+    println!("hand loop, t = 10 s: q - q_r = {:?}", (s.q - r.q).as_slice());
+    let _ = Vector2::<f64>::zeros();
+
+    for (preset, make) in [("paper", ControllerConfig::paper as fn(Method) -> ControllerConfig), ("stable", ControllerConfig::stable)] {
+        for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+            let c = Controller::new(arm, make(method))?;
+            let res = simulate(&c, &scenario, 0, false)?;
+            let m = res.metrics;
+            println!(
+                "{preset:6} {:8} success={} mse={:.3e} iafv={:.3e} max|e|={:.3e} chattering={:.2} steps={} {}",
+                method.name(), res.success, m.mse, m.iafv, m.max_abs_error, m.chattering, m.steps, res.message
+            );
+        }
+    }
+    Ok(())
+}

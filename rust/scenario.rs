@@ -1,0 +1,212 @@
+//! `Scenario`: what the closed loop runs (reference, period, duration, disturbances, plant
+//! mismatch). Serde gives the JSON form the Python mirror exchanges.
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use crate::error::{check_finite, check_len, check_non_negative, check_positive, Error, Result};
+use crate::plant::State;
+
+/// `amplitude sin(omega t + phase)` (rad, rad/s, rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sinusoid {
+    pub amplitude: f64,
+    pub omega: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+impl Sinusoid {
+    fn value(&self, t: f64) -> f64 {
+        self.amplitude * (self.omega * t + self.phase).sin()
+    }
+    fn derivative(&self, t: f64) -> f64 {
+        self.amplitude * self.omega * (self.omega * t + self.phase).cos()
+    }
+}
+
+/// The reference trajectory `q_r(t)` with its derivative.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Reference {
+    /// Per joint `offset + sum of sinusoids`, with the exact derivative.
+    Sinusoids {
+        #[serde(default)]
+        offset: Vec<f64>,
+        terms: Vec<Vec<Sinusoid>>,
+    },
+    /// Samples at `t = k Ts`, `k = 0..=n_steps` (at least `n_steps + 1` rows), time first.
+    Sampled { q: Vec<Vec<f64>>, dq: Vec<Vec<f64>> },
+}
+
+/// A disturbance torque `amplitude sin(omega t + phase)` on one joint (N m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SinusoidalDisturbance {
+    pub joint: usize,
+    pub amplitude: f64,
+    pub omega: f64,
+    #[serde(default)]
+    pub phase: f64,
+}
+
+fn default_ts() -> f64 {
+    0.01
+}
+fn default_substeps() -> usize {
+    1
+}
+fn default_bound() -> f64 {
+    1e4
+}
+
+/// One closed-loop experiment. Units: s, rad, N m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    #[serde(default)]
+    pub name: String,
+    pub reference: Reference,
+    /// Sampling period (s); the controller's `Ts` must match.
+    #[serde(rename = "Ts", default = "default_ts")]
+    pub ts: f64,
+    /// Length of the run (s); `n_steps = round(duration / Ts)`.
+    pub duration: f64,
+    /// `[q, q']` at `t = 0`; `None`: on the reference.
+    #[serde(default)]
+    pub initial_state: Option<Vec<f64>>,
+    /// White torque noise `N(0, sigma^2)` per joint, held over each period (N m).
+    #[serde(default)]
+    pub torque_noise_sigma: f64,
+    /// Sensor noise on the measured `q` (rad) and `q'` (rad/s); the plant is not affected.
+    #[serde(default)]
+    pub sensor_noise_q: f64,
+    #[serde(default)]
+    pub sensor_noise_dq: f64,
+    /// A constant disturbance torque per joint (N m).
+    #[serde(default)]
+    pub constant_disturbance: Option<Vec<f64>>,
+    #[serde(default)]
+    pub sinusoidal_disturbances: Vec<SinusoidalDisturbance>,
+    /// Factors on the true plant's parameters against the controller's model (name -> factor).
+    #[serde(default)]
+    pub plant_scale: BTreeMap<String, f64>,
+    /// `max_abs_error` counts only `t >= settling_time` (s).
+    #[serde(default)]
+    pub settling_time: f64,
+    /// RK4 steps per sampling period for the plant.
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
+    /// A run whose state leaves `|x| <= divergence_bound` (rad, rad/s) is stopped as diverged.
+    #[serde(default = "default_bound")]
+    pub divergence_bound: f64,
+}
+
+impl Scenario {
+    pub fn from_json(json: &str) -> Result<Self> {
+        serde_json::from_str(json).map_err(|e| Error::parameter("scenario", e.to_string()))
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Number of control steps.
+    pub fn n_steps(&self) -> usize {
+        (self.duration / self.ts).round() as usize
+    }
+
+    /// Checks every field for `n` joints.
+    pub fn validate(&self, n: usize) -> Result<()> {
+        check_positive("Ts", self.ts)?;
+        check_positive("duration", self.duration)?;
+        if self.duration / self.ts > 1e9 {
+            return Err(Error::parameter("duration", "more than 1e9 steps"));
+        }
+        for (name, v) in [
+            ("torque_noise_sigma", self.torque_noise_sigma),
+            ("sensor_noise_q", self.sensor_noise_q),
+            ("sensor_noise_dq", self.sensor_noise_dq),
+            ("settling_time", self.settling_time),
+        ] {
+            check_non_negative(name, v)?;
+        }
+        check_positive("divergence_bound", self.divergence_bound)?;
+        if self.substeps < 1 || self.substeps > 10_000 {
+            return Err(Error::parameter("substeps", format!("must lie in [1, 10000], got {}", self.substeps)));
+        }
+        if let Some(s) = &self.initial_state {
+            check_len("initial_state", s, 2 * n)?;
+            check_finite("initial_state", s)?;
+        }
+        if let Some(d) = &self.constant_disturbance {
+            check_len("constant_disturbance", d, n)?;
+            check_finite("constant_disturbance", d)?;
+        }
+        for d in &self.sinusoidal_disturbances {
+            if d.joint >= n {
+                return Err(Error::parameter("sinusoidal_disturbances", format!("joint {} out of range 0..{n}", d.joint)));
+            }
+            check_finite("sinusoidal_disturbances", &[d.amplitude, d.omega, d.phase])?;
+        }
+        match &self.reference {
+            Reference::Sinusoids { offset, terms } => {
+                if terms.len() != n {
+                    return Err(Error::shape("reference.terms", format!("{n} joints"), format!("{} joints", terms.len())));
+                }
+                if !offset.is_empty() {
+                    check_len("reference.offset", offset, n)?;
+                    check_finite("reference.offset", offset)?;
+                }
+                for s in terms.iter().flatten() {
+                    check_finite("reference.terms", &[s.amplitude, s.omega, s.phase])?;
+                }
+            }
+            Reference::Sampled { q, dq } => {
+                let need = self.n_steps() + 1;
+                for (name, rows) in [("reference.q", q), ("reference.dq", dq)] {
+                    if rows.len() < need {
+                        return Err(Error::shape(name, format!("at least ({need}, {n}) (n_steps + 1 rows)"), format!("({}, ...)", rows.len())));
+                    }
+                    for row in rows {
+                        check_len(name, row, n)?;
+                        check_finite(name, row)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `[q_r, q_r']` at step `k` (`t = k Ts`).
+    pub fn reference_at<const N: usize>(&self, k: usize) -> State<N> {
+        let t = k as f64 * self.ts;
+        match &self.reference {
+            Reference::Sinusoids { offset, terms } => State::new(
+                SVector::from_fn(|i, _| offset.get(i).copied().unwrap_or(0.0) + terms[i].iter().map(|s| s.value(t)).sum::<f64>()),
+                SVector::from_fn(|i, _| terms[i].iter().map(|s| s.derivative(t)).sum::<f64>()),
+            ),
+            Reference::Sampled { q, dq } => {
+                State::new(SVector::from_column_slice(&q[k]), SVector::from_column_slice(&dq[k]))
+            }
+        }
+    }
+
+    /// The deterministic part of the disturbance at step `k` (N m).
+    pub fn deterministic_disturbance<const N: usize>(&self, k: usize) -> SVector<f64, N> {
+        let t = k as f64 * self.ts;
+        let mut d = self.constant_disturbance.as_ref().map_or(SVector::zeros(), |c| SVector::from_column_slice(c));
+        for s in &self.sinusoidal_disturbances {
+            d[s.joint] += s.amplitude * (s.omega * t + s.phase).sin();
+        }
+        d
+    }
+
+    /// The initial state (on the reference unless given).
+    pub fn initial<const N: usize>(&self) -> State<N> {
+        match &self.initial_state {
+            Some(s) => State::new(SVector::from_column_slice(&s[..N]), SVector::from_column_slice(&s[N..])),
+            None => self.reference_at(0),
+        }
+    }
+}
