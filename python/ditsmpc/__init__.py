@@ -1,0 +1,45 @@
+"""ditsmpc: the discrete-time integral terminal sliding mode predictive controller (DITSMPC) of
+Xu, Sui and Xu (Sensors 2025, 25(5), 1351), the two laws it is compared with (DITSMC, ADITSMC),
+the two-link arm it is tested on, and the tools to reproduce the paper and go past it.
+
+The numerics live in the Rust core (``ditsmpc._core``); this package adds scenarios, metrics for
+users' own arrays, plots and a command line. Units are SI: rad, rad/s, N m, s.
+"""
+
+from ditsmpc._core import (
+    MASTER_SEED,
+    Arm2,
+    Controller,
+    ModelError,
+    ParameterError,
+    ShapeError,
+    __version__,
+    default_config,
+    preset_config,
+    zoh,
+)
+from ditsmpc.metrics import metrics
+from ditsmpc.scenario import Disturbance, Sampled, Scenario, Sinusoids
+from ditsmpc.simulate import SimulationResult, simulate
+from ditsmpc import scenarios
+
+__all__ = [
+    "MASTER_SEED",
+    "Arm2",
+    "Controller",
+    "Disturbance",
+    "ModelError",
+    "ParameterError",
+    "Sampled",
+    "Scenario",
+    "ShapeError",
+    "SimulationResult",
+    "Sinusoids",
+    "__version__",
+    "default_config",
+    "metrics",
+    "preset_config",
+    "scenarios",
+    "simulate",
+    "zoh",
+]

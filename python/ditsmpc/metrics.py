@@ -1,0 +1,26 @@
+"""The paper's metrics for users' own arrays, computed by the same core code as ``simulate``.
+
+``MSE = 1/(n Tt) sum_i sum_t e_i(t)^2`` and ``IAFV = sum_i sum_{t>=2} |u_i(t) - u_i(t-1)|``
+(Section 5 of the paper), plus ``max_abs_error`` after a settling time (rad), ``rms_torque``
+(N m) and ``chattering``, the share of consecutive torque increments that change sign
+(0 for a smooth torque, 1 for a period-2 alternation).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict
+
+import numpy as np
+
+from ditsmpc import _core
+
+
+def metrics(e: Any, tau: Any, Ts: float = 0.01, settling_time: float = 0.0) -> Dict[str, float]:
+    """Metrics of an error series ``e`` (rad) and torque series ``tau`` (N m), both (n_steps, n)."""
+    e = np.asarray(e, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    if e.ndim == 1:
+        e = e[:, None]
+    if tau.ndim == 1:
+        tau = tau[:, None]
+    return dict(_core.metrics(e, tau, Ts, settling_time))

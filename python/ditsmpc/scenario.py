@@ -1,0 +1,204 @@
+"""The Python mirror of the core's ``Scenario`` (JSON is the exchange format; the core validates).
+
+Units: s, rad, rad/s, N m.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from ditsmpc import _core
+
+Term = Tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Sinusoids:
+    """Per joint ``offset_i + sum_k a_k sin(w_k t + phi_k)``, with the exact derivative.
+
+    ``terms[i]`` is a list of ``(amplitude (rad), omega (rad/s), phase (rad))`` for joint ``i``.
+    """
+
+    terms: Tuple[Tuple[Term, ...], ...]
+    offset: Tuple[float, ...] = ()
+
+    def __init__(self, terms: Sequence[Sequence[Sequence[float]]], offset: Sequence[float] = ()) -> None:
+        object.__setattr__(self, "terms", tuple(tuple(tuple(float(x) for x in t) for t in joint) for joint in terms))
+        object.__setattr__(self, "offset", tuple(float(x) for x in offset))
+        for joint in self.terms:
+            for t in joint:
+                if len(t) not in (2, 3):
+                    raise _core.ShapeError(f"reference.terms: each term is (amplitude, omega[, phase]), got {t}")
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {
+            "kind": "sinusoids",
+            "offset": list(self.offset),
+            "terms": [
+                [{"amplitude": t[0], "omega": t[1], "phase": t[2] if len(t) > 2 else 0.0} for t in joint]
+                for joint in self.terms
+            ],
+        }
+
+    def sample(self, t: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """``(q_r, q_r')`` at times ``t`` (shape (len(t), n)), for plotting."""
+        t = np.asarray(t, dtype=float)
+        q = np.zeros((t.size, len(self.terms)))
+        dq = np.zeros_like(q)
+        for i, joint in enumerate(self.terms):
+            q[:, i] = self.offset[i] if self.offset else 0.0
+            for term in joint:
+                a, w = term[0], term[1]
+                phi = term[2] if len(term) > 2 else 0.0
+                q[:, i] += a * np.sin(w * t + phi)
+                dq[:, i] += a * w * np.cos(w * t + phi)
+        return q, dq
+
+
+@dataclass(frozen=True)
+class Sampled:
+    """A reference given by samples at ``t = k Ts`` (at least ``n_steps + 1`` rows, time first)."""
+
+    q: np.ndarray
+    dq: np.ndarray
+
+    def __init__(self, q: Any, dq: Any) -> None:
+        object.__setattr__(self, "q", np.array(q, dtype=float))
+        object.__setattr__(self, "dq", np.array(dq, dtype=float))
+        if self.q.ndim != 2 or self.q.shape != self.dq.shape:
+            raise _core.ShapeError(f"reference: q and dq must both be (n_steps + 1, n), got {self.q.shape} and {self.dq.shape}")
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {"kind": "sampled", "q": self.q.tolist(), "dq": self.dq.tolist()}
+
+    def sample(self, t: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        k = np.arange(len(np.asarray(t)))
+        return self.q[k], self.dq[k]
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sampled) and np.array_equal(self.q, other.q) and np.array_equal(self.dq, other.dq)
+
+    def __hash__(self) -> int:
+        return hash((self.q.tobytes(), self.dq.tobytes()))
+
+
+Reference = Union[Sinusoids, Sampled]
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """A deterministic torque ``amplitude sin(omega t + phase)`` on ``joint`` (N m)."""
+
+    joint: int
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop experiment (mirrors the core's ``Scenario``; the core checks every field).
+
+    ``sources`` records where each value comes from (a paper equation, table or figure, or
+    ``"assumption: ..."``); it is documentation and does not reach the core.
+    """
+
+    reference: Reference
+    duration: float
+    Ts: float = 0.01
+    name: str = ""
+    initial_state: Optional[Tuple[float, ...]] = None
+    torque_noise_sigma: float = 0.0
+    sensor_noise_q: float = 0.0
+    sensor_noise_dq: float = 0.0
+    constant_disturbance: Optional[Tuple[float, ...]] = None
+    sinusoidal_disturbances: Tuple[Disturbance, ...] = ()
+    plant_scale: Tuple[Tuple[str, float], ...] = ()
+    settling_time: float = 0.0
+    substeps: int = 1
+    divergence_bound: float = 1e4
+    sources: Tuple[Tuple[str, str], ...] = field(default=(), compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("initial_state", "constant_disturbance"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, tuple(float(x) for x in np.ravel(np.asarray(value, dtype=float))))
+        if isinstance(self.plant_scale, dict):
+            object.__setattr__(self, "plant_scale", tuple(sorted(self.plant_scale.items())))
+        if isinstance(self.sources, dict):
+            object.__setattr__(self, "sources", tuple(self.sources.items()))
+        object.__setattr__(self, "sinusoidal_disturbances", tuple(self.sinusoidal_disturbances))
+        self.n_steps  # validates through the core
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control steps, ``round(duration / Ts)`` (validates the scenario)."""
+        return int(_core.validate_scenario(self.to_json()))
+
+    def replace(self, **changes: Any) -> "Scenario":
+        """A copy with some fields changed (and checked)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The core's JSON layout (without ``sources``)."""
+
+        def number(x: float) -> Any:
+            if not math.isfinite(x):
+                raise _core.ParameterError(f"scenario: values must be finite, got {x}")
+            return x
+
+        return {
+            "name": self.name,
+            "reference": self.reference.to_dict(),
+            "Ts": number(float(self.Ts)),
+            "duration": number(float(self.duration)),
+            "initial_state": None if self.initial_state is None else list(self.initial_state),
+            "torque_noise_sigma": number(float(self.torque_noise_sigma)),
+            "sensor_noise_q": number(float(self.sensor_noise_q)),
+            "sensor_noise_dq": number(float(self.sensor_noise_dq)),
+            "constant_disturbance": None if self.constant_disturbance is None else list(self.constant_disturbance),
+            "sinusoidal_disturbances": [dataclasses.asdict(d) for d in self.sinusoidal_disturbances],
+            "plant_scale": dict(self.plant_scale),
+            "settling_time": number(float(self.settling_time)),
+            "substeps": int(self.substeps),
+            "divergence_bound": number(float(self.divergence_bound)),
+        }
+
+    def to_json(self) -> str:
+        try:
+            return json.dumps(self.to_dict(), allow_nan=False)
+        except ValueError as err:
+            raise _core.ParameterError(f"scenario: {err}") from None
+
+    @classmethod
+    def from_json(cls, text: str) -> "Scenario":
+        """The inverse of ``to_json``."""
+        d = json.loads(text)
+        ref = d.pop("reference")
+        if ref.get("kind") == "sampled":
+            reference: Reference = Sampled(ref["q"], ref["dq"])
+        else:
+            reference = Sinusoids(
+                [[(t["amplitude"], t["omega"], t.get("phase", 0.0)) for t in joint] for joint in ref["terms"]],
+                ref.get("offset", ()),
+            )
+        d["sinusoidal_disturbances"] = tuple(Disturbance(**x) for x in d.get("sinusoidal_disturbances", []))
+        d["plant_scale"] = tuple(sorted(d.get("plant_scale", {}).items()))
+        return cls(reference=reference, **d)
+
+    def times(self) -> np.ndarray:
+        """``t = k Ts`` for ``k = 0..n_steps``."""
+        return np.arange(self.n_steps + 1) * self.Ts
+
+    def reference_samples(self) -> Tuple[np.ndarray, np.ndarray]:
+        """``(q_r, q_r')`` at every step, shape (n_steps + 1, n)."""
+        return self.reference.sample(self.times())
+
+

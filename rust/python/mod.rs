@@ -1,0 +1,31 @@
+//! The pyo3 binding, compiled only with the `python` feature. Thin wrappers: every number is
+//! computed by the core; this layer converts arrays, maps errors and releases the GIL.
+
+mod controller;
+mod convert;
+mod plant;
+mod simulate;
+
+use pyo3::prelude::*;
+
+use convert::{ModelError, ParameterError, ShapeError};
+
+/// The compiled core of ditsmpc.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("ParameterError", py.get_type::<ParameterError>())?;
+    m.add("ShapeError", py.get_type::<ShapeError>())?;
+    m.add("ModelError", py.get_type::<ModelError>())?;
+    m.add_class::<plant::PyArm2>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add_function(wrap_pyfunction!(plant::zoh, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::preset_config, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::validate_scenario, m)?)?;
+    m.add("MASTER_SEED", crate::simulate::MASTER_SEED)?;
+    Ok(())
+}
