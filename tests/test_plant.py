@@ -284,11 +284,9 @@ def test_inputs_not_modified():
 # integration
 # ----------------------------------------------------------------------------------------------
 
-# Measured with the classical RK4 of this file (rk4_ref, the same scheme as the package's step),
-# dt = 0.01, 10,000 steps: max |E(t) - E(0)| = 2.87e-5 J against |E(0) - E_rest| = 17.06 J,
-# i.e. a relative drift of 1.68e-6.
-# TODO(measure): re-measure with ditsmpc.Arm2.step once the package is built; expected the same
-# digits because it is the same scheme.
+# Measured with ditsmpc.Arm2.step (and identically with rk4_ref of this file), dt = 0.01,
+# 10,000 steps: max |E(t) - E(0)| = 2.869e-5 J against |E(0) - E_rest| = 17.06 J, i.e. a
+# relative drift of 1.682e-6.  RK4 is not symplectic: the drift is a slow, steady loss.
 ENERGY_DRIFT_BOUND = 2.0e-6
 
 
@@ -568,6 +566,8 @@ def test_bad_substeps_raise_parameter_error(substeps):
 @pytest.mark.parametrize("name", PARAM_NAMES)
 @pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
 def test_bad_plant_parameters_raise_parameter_error(name, value):
+    # The brief: every non-positive parameter is refused.  g = 0 (no gravity) is a deliberate
+    # point: the Rust core currently accepts g >= 0 (Arm2::new uses check_non_negative for g).
     with pytest.raises(ditsmpc.ParameterError):
         ditsmpc.Arm2(**{name: value})
 

@@ -23,8 +23,10 @@ from scipy.signal import cont2discrete
 import ditsmpc
 
 EPS = np.finfo(float).eps
-TOL_SMALL_NORM = 1e-12  # ||[Al Bl] Ts||_2 <= 1: measured scipy-vs-mpmath error <= 3e-16
-TOL_MODERATE_NORM = 1e-11  # ||[Al Bl] Ts||_2 in [2, 8] or the arm at Ts = 0.5: measured <= 4e-14
+TOL_SMALL_NORM = 1e-12  # ||[Al Bl] Ts||_2 <= 1: measured package and scipy vs mpmath <= 3.3e-16
+# ||[Al Bl] Ts||_2 in [2, 8], or the arm at Ts = 0.1, 0.5 (up to ~26): measured package-vs-mpmath
+# <= 1.3e-15, scipy-vs-mpmath <= 2.2e-13 (scipy is the less accurate one here).
+TOL_MODERATE_NORM = 1e-11
 
 
 # ----------------------------------------------------------------------------------------------
@@ -140,7 +142,7 @@ def test_arm_linearization_ts_0_01(arm_lin):
 @pytest.mark.parametrize("Ts", [0.1, 0.5])
 def test_arm_linearization_longer_ts(arm_lin, Ts):
     # ||[Al Bl] Ts||_2 reaches ~26 at the hanging position with Ts = 0.5: scaling and squaring
-    # must be there; the measured scipy-vs-mpmath error is <= 1.2e-14.
+    # must be there; measured scipy-vs-mpmath error <= 2.2e-13 (upright arm, Ts = 0.5).
     Al, Bl = arm_lin
     check_against_refs(Al, Bl, Ts, TOL_MODERATE_NORM)
 

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Installs ditsmpc with its test extra and runs every test: Rust (cargo test, clippy) and Python
+# (stub check, pytest). Fails if any step fails or if no test ran.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+python -m pip install --quiet --upgrade pip
+python -m pip install --quiet ".[test]"
+
+cargo test --all-targets 2>&1 | tee /tmp/ditsmpc-cargo-test.log
+grep -qE "test result: ok\. [1-9][0-9]* passed" /tmp/ditsmpc-cargo-test.log || { echo "cargo test ran no test"; exit 1; }
+cargo clippy --all-targets --all-features -- -D warnings
+
+# The stub must match the binary. Run from outside the source tree so the installed package is used.
+(cd /tmp && python -m mypy.stubtest ditsmpc._core)
+
+# pytest exits 5 when it collected nothing: that is a failure here too.
+(cd /tmp && python -m pytest "$OLDPWD/tests" -p no:cacheprovider -q)
