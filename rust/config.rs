@@ -112,7 +112,7 @@ impl Default for ControllerConfig {
             model: ModelMode::Fixed,
             q0: None,
             relinearize_every: 1,
-            measured_torque: LinearizationTorque::Previous,
+            measured_torque: LinearizationTorque::Gravity,
             lambda1: 0.975,
             lambda2: 1.247,
             alpha: 15.0 / 21.0,

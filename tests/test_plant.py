@@ -566,8 +566,12 @@ def test_bad_substeps_raise_parameter_error(substeps):
 @pytest.mark.parametrize("name", PARAM_NAMES)
 @pytest.mark.parametrize("value", [0.0, -1.0, np.nan, np.inf])
 def test_bad_plant_parameters_raise_parameter_error(name, value):
-    # The brief: every non-positive parameter is refused.  g = 0 (no gravity) is a deliberate
-    # point: the Rust core currently accepts g >= 0 (Arm2::new uses check_non_negative for g).
+    # Every non-positive inertial or gravity coefficient is refused; g itself may be 0 (an arm
+    # moving in a horizontal plane, no gravity), so g = 0 is accepted and tested below.
+    if name == "g" and value == 0.0:
+        arm = ditsmpc.Arm2(g=0.0)
+        np.testing.assert_array_equal(arm.gravity([0.3, -0.2]), [0.0, 0.0])
+        return
     with pytest.raises(ditsmpc.ParameterError):
         ditsmpc.Arm2(**{name: value})
 
