@@ -31,3 +31,5 @@ pub mod simulate;
 pub use metrics::Metrics;
 pub use scenario::Scenario;
 pub use simulate::{simulate, RunResult, Trajectory};
+#[cfg(test)]
+mod tests;

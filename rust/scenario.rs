@@ -132,6 +132,9 @@ impl Scenario {
             check_non_negative(name, v)?;
         }
         check_positive("divergence_bound", self.divergence_bound)?;
+        for (name, factor) in &self.plant_scale {
+            check_positive(&format!("plant_scale[{name}]"), *factor)?;
+        }
         if self.substeps < 1 || self.substeps > 10_000 {
             return Err(Error::parameter("substeps", format!("must lie in [1, 10000], got {}", self.substeps)));
         }

@@ -198,7 +198,9 @@ class Scenario:
         return np.arange(self.n_steps + 1) * self.Ts
 
     def reference_samples(self) -> Tuple[np.ndarray, np.ndarray]:
-        """``(q_r, q_r')`` at every step, shape (n_steps + 1, n)."""
-        return self.reference.sample(self.times())
+        """``(q_r, q_r')`` at every step ``k = 0..n_steps``, shape (n_steps + 1, n), exactly as the
+        core computes them."""
+        q, dq = _core.reference_samples(self.to_json())
+        return q, dq
 
 

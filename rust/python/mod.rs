@@ -26,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;
     m.add_function(wrap_pyfunction!(controller::preset_config, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::validate_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::reference_samples, m)?)?;
     m.add("MASTER_SEED", crate::simulate::MASTER_SEED)?;
     Ok(())
 }

@@ -10,6 +10,8 @@ use crate::error::Error;
 use crate::metrics::{MetricAccumulator, Metrics};
 use crate::scenario::Scenario;
 
+type Array2<'py> = Bound<'py, numpy::PyArray2<f64>>;
+
 pub fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("mse", m.mse)?;
@@ -27,6 +29,21 @@ pub fn validate_scenario(scenario: &str) -> PyResult<usize> {
     let sc = Scenario::from_json(scenario).py()?;
     sc.validate(2).py()?;
     Ok(sc.n_steps())
+}
+
+/// `(q_r, q_r')` at every step `k = 0..=n_steps`, each (n_steps + 1, 2), computed by the core.
+#[pyfunction]
+pub fn reference_samples<'py>(py: Python<'py>, scenario: &str) -> PyResult<(Array2<'py>, Array2<'py>)> {
+    let sc = Scenario::from_json(scenario).py()?;
+    sc.validate(2).py()?;
+    let n = sc.n_steps() + 1;
+    let (mut q, mut dq) = (Vec::with_capacity(2 * n), Vec::with_capacity(2 * n));
+    for k in 0..n {
+        let r = sc.reference_at::<2>(k);
+        q.extend(r.q.iter());
+        dq.extend(r.dq.iter());
+    }
+    Ok((to_array2(py, n, 2, q)?, to_array2(py, n, 2, dq)?))
 }
 
 /// One closed-loop run of `controller` on `scenario` (JSON) with `seed`; a dict of arrays

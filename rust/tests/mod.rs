@@ -1,0 +1,4 @@
+//! Cross-module tests of the core (unit tests live beside the code).
+
+mod closed_loop;
+mod laws;
