@@ -14,6 +14,7 @@ For each law, under ``ditsmpc.Controller.stable(law)`` and on ``ditsmpc.scenario
 2. timing, after all checks: ``--numpy-runs`` NumPy runs per law (default 1) and the median of
    ``--repeats`` (default 25, at least 20) calls of ``ditsmpc.simulate`` (the whole Python call:
    scenario to JSON, the model along the reference, the loop, arrays back), in the same process.
+   The BLAS thread pool is capped at 1 thread (see below) unless OPENBLAS_NUM_THREADS is set.
 
 Usage: python benches/compare_numpy.py [--steps K] [--laws ditsmc,aditsmc,ditsmpc]
        [--repeats R] [--numpy-runs M]
@@ -31,9 +32,16 @@ import statistics
 import sys
 import time
 
-import numpy as np
+# OpenBLAS's default thread pool makes a worker spin on the second core through the whole NumPy
+# loop (process CPU time = 2 x wall time, no speed-up: the matrices are 2x2 to 20x20). On the
+# 2-core shared machine that spinning only adds noise, so the BLAS pool is capped at one thread
+# unless the caller sets it; the setting is printed with the timings.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import ditsmpc
+import numpy as np  # noqa: E402
+
+import ditsmpc  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from numpy_baseline import integrate, output_model, simulate_numpy  # noqa: E402
@@ -283,7 +291,7 @@ def main(argv=None):
           f"{platform.machine()}, {model or 'cpu model unknown'}")
     import scipy
     print(f"python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"ditsmpc {ditsmpc.__version__}")
+          f"ditsmpc {ditsmpc.__version__}, OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
     print(f"timing: {n_steps} steps per run; NumPy: median of {args.numpy_runs} run(s); ditsmpc.simulate: "
           f"median of {args.repeats} runs after one warm-up (the whole Python call, recording on)")
     rows = []

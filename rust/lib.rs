@@ -25,6 +25,7 @@ pub use error::{Error, Result};
 pub use model::PreparedModel;
 pub use plant::{AccelJacobian, Arm2, Plant, State};
 pub mod metrics;
+pub mod monte_carlo;
 pub mod scenario;
 pub mod simulate;
 

@@ -18,6 +18,7 @@ from ditsmpc._core import (
     preset_config,
     zoh,
 )
+from ditsmpc.batch import MonteCarloResult, monte_carlo, sweep
 from ditsmpc.metrics import metrics
 from ditsmpc.scenario import Disturbance, Sampled, Scenario, Sinusoids
 from ditsmpc.simulate import SimulationResult, simulate
@@ -28,6 +29,7 @@ __all__ = [
     "Arm2",
     "Controller",
     "Disturbance",
+    "MonteCarloResult",
     "ModelError",
     "ParameterError",
     "Sampled",
@@ -38,8 +40,10 @@ __all__ = [
     "__version__",
     "default_config",
     "metrics",
+    "monte_carlo",
     "preset_config",
     "scenarios",
     "simulate",
+    "sweep",
     "zoh",
 ]

@@ -1,6 +1,6 @@
 """Type stub of the compiled core (checked against the binary by ``python -m mypy.stubtest``)."""
 
-from typing import Any, Dict, Optional, Tuple, final
+from typing import Any, Callable, Dict, Optional, Sequence, Tuple, final
 
 import numpy as np
 import numpy.typing as npt
@@ -15,6 +15,7 @@ __all__ = [
     "__version__",
     "default_config",
     "metrics",
+    "monte_carlo",
     "preset_config",
     "reference_samples",
     "simulate",
@@ -126,3 +127,10 @@ def default_config() -> Dict[str, Any]: ...
 def preset_config(name: str, method: str) -> Dict[str, Any]: ...
 def validate_scenario(scenario: str) -> int: ...
 def reference_samples(scenario: str) -> Tuple[_Array, _Array]: ...
+def monte_carlo(
+    controller: Controller,
+    scenario: str,
+    seeds: Sequence[int],
+    n_threads: Optional[int] = None,
+    progress: Optional[Callable[[int], Any]] = None,
+) -> Dict[str, Any]: ...

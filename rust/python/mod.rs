@@ -1,6 +1,7 @@
 //! The pyo3 binding, compiled only with the `python` feature. Thin wrappers: every number is
 //! computed by the core; this layer converts arrays, maps errors and releases the GIL.
 
+mod batch;
 mod controller;
 mod convert;
 mod plant;
@@ -22,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::PyController>()?;
     m.add_function(wrap_pyfunction!(plant::zoh, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::metrics, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;
     m.add_function(wrap_pyfunction!(controller::preset_config, m)?)?;

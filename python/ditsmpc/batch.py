@@ -1,0 +1,195 @@
+"""Robustness studies: ``monte_carlo`` over many noise seeds and ``sweep`` over parameter grids.
+
+The work runs in the Rust core on all cores (rayon), with the GIL released; Ctrl-C stops it
+within about 0.1 s. Row ``k`` of a batch equals ``simulate(controller, scenario, seeds[k])``
+whatever the thread count, and whether it ran here or on an executor (e.g. a Dask
+``distributed`` client's ``get_executor()``): seeds go out in chunks, results come back in order.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from ditsmpc import _core
+from ditsmpc.scenario import Scenario
+
+METRICS = ("mse", "iafv", "max_abs_error", "rms_torque", "chattering")
+Seeds = Union[int, Sequence[int], np.ndarray]
+
+
+@dataclass
+class MonteCarloResult:
+    """Per-seed metrics as arrays (one row per seed, in the order of ``seed``)."""
+
+    seed: np.ndarray
+    mse: np.ndarray
+    iafv: np.ndarray
+    max_abs_error: np.ndarray
+    rms_torque: np.ndarray
+    chattering: np.ndarray
+    steps: np.ndarray
+    success: np.ndarray
+    failed_step: np.ndarray
+    method: str = ""
+    scenario: str = ""
+    config: Dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def divergence_rate(self) -> float:
+        """Share of seeds whose run failed."""
+        return float(1.0 - np.mean(self.success)) if len(self.success) else math.nan
+
+    def summary(self) -> Dict[str, float]:
+        """Median, 5 and 95 percentiles and mean of each metric over the seeds that succeeded,
+        and the divergence rate."""
+        out: Dict[str, float] = {"seeds": float(len(self.seed)), "divergence_rate": self.divergence_rate}
+        ok = self.success
+        for m in METRICS:
+            v = getattr(self, m)[ok]
+            for name, fn in (("mean", np.mean), ("median", np.median)):
+                out[f"{m}_{name}"] = float(fn(v)) if v.size else math.nan
+            for p in (5, 95):
+                out[f"{m}_p{p}"] = float(np.percentile(v, p)) if v.size else math.nan
+        return out
+
+    def to_pandas(self) -> Any:
+        import pandas as pd
+
+        return pd.DataFrame({k: getattr(self, k) for k in ("seed", *METRICS, "steps", "success", "failed_step")})
+
+
+def _seed_list(seeds: Seeds) -> List[int]:
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        if seeds < 0:
+            raise _core.ParameterError(f"seeds: a count must be >= 0, got {seeds}")
+        return list(range(int(seeds)))
+    try:
+        out = [int(s) for s in np.asarray(seeds).ravel()]
+        ok = all(float(s) == float(t) for s, t in zip(out, np.asarray(seeds).ravel()))
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok or any(s < 0 or s >= 2**64 for s in out):
+        raise _core.ParameterError("seeds: expected a count or a sequence of integers in [0, 2**64)")
+    return out
+
+
+def _run_chunk(controller: _core.Controller, scenario_json: str, seeds: List[int], n_threads: Optional[int]) -> Dict[str, Any]:
+    """One chunk of seeds (module level, so executors can pickle it)."""
+    return _core.monte_carlo(controller, scenario_json, seeds, n_threads, None)
+
+
+def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
+    parts = list(parts)
+    keys = ("seed", *METRICS, "steps", "success", "failed_step")
+    if not parts:
+        return {k: np.array([]) for k in keys}
+    return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
+
+
+def monte_carlo(
+    controller: _core.Controller,
+    scenario: Scenario,
+    seeds: Seeds,
+    n_threads: Optional[int] = None,
+    executor: Any = None,
+    progress: bool = True,
+    chunk_size: Optional[int] = None,
+) -> MonteCarloResult:
+    """Runs ``controller`` on ``scenario`` for every seed (``seeds``: a count K for 0..K-1, or a
+    sequence). ``n_threads``: threads here (default: all cores). ``executor``: any
+    ``concurrent.futures.Executor``; chunks of ``chunk_size`` seeds are submitted to it and each
+    chunk runs on ``n_threads`` threads of its worker. Divergent seeds are reported in
+    ``success`` and ``failed_step``; they never fail the batch."""
+    if not isinstance(scenario, Scenario):
+        raise _core.ParameterError(f"scenario: expected a ditsmpc.Scenario, got {type(scenario).__name__}")
+    if n_threads is not None and (not isinstance(n_threads, (int, np.integer)) or n_threads < 1):
+        raise _core.ParameterError(f"n_threads: expected an integer >= 1 or None, got {n_threads!r}")
+    seed_list = _seed_list(seeds)
+    text = scenario.to_json()
+    bar = _progress_bar(len(seed_list), progress, f"{controller.method} on {scenario.name or 'scenario'}")
+    try:
+        if executor is None:
+            last = [0]
+
+            def report(done: int) -> None:
+                bar.update(done - last[0])
+                last[0] = done
+
+            raw = _core.monte_carlo(controller, text, seed_list, n_threads, report if bar is not None else None)
+            if bar is not None:
+                report(len(seed_list))
+            merged = _merge([raw])
+        else:
+            size = chunk_size or max(1, math.ceil(len(seed_list) / 32))
+            chunks = [seed_list[i : i + size] for i in range(0, len(seed_list), size)]
+            futures = [executor.submit(_run_chunk, controller, text, c, n_threads) for c in chunks]
+            parts = []
+            for fut, c in zip(futures, chunks):
+                parts.append(fut.result())
+                if bar is not None:
+                    bar.update(len(c))
+            merged = _merge(parts)
+    finally:
+        if bar is not None:
+            bar.close()
+    return MonteCarloResult(
+        **{k: merged[k] for k in merged}, method=controller.method, scenario=scenario.name, config=controller.config
+    )
+
+
+def _progress_bar(total: int, enabled: bool, desc: str) -> Any:
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="seed", leave=False)
+
+
+_SCENARIO_FIELDS = set(Scenario.__dataclass_fields__)
+
+
+def sweep(
+    controller: _core.Controller,
+    scenario: Scenario,
+    grid: Mapping[str, Sequence[Any]],
+    seeds: Seeds,
+    n_threads: Optional[int] = None,
+    executor: Any = None,
+    progress: bool = True,
+) -> Any:
+    """Every combination of ``grid`` (name -> values) times ``seeds``. A name is a controller
+    keyword (``lambda1``, ``kappa``, ``Y``, ``N``, ...), a scenario field
+    (``torque_noise_sigma``, ...), or ``plant_scale.NAME`` for a plant parameter of the true
+    arm against the controller's model (e.g. ``plant_scale.q01`` = 1.2 for 20 % more inertia).
+    Returns one row per configuration with mean, median, 5 and 95 percentiles of each metric
+    and the divergence rate: a pandas DataFrame when pandas is installed, else a list of dicts."""
+    names = list(grid)
+    rows = []
+    combos = list(itertools.product(*(list(grid[n]) for n in names)))
+    for values in combos:
+        ctrl_over: Dict[str, Any] = {}
+        sc_over: Dict[str, Any] = {}
+        scale = dict(scenario.plant_scale)
+        for name, value in zip(names, values):
+            if name.startswith("plant_scale."):
+                scale[name.split(".", 1)[1]] = float(value)
+            elif name in _SCENARIO_FIELDS:
+                sc_over[name] = value
+            else:
+                ctrl_over[name] = value
+        cfg = {**controller.config, **ctrl_over}
+        method = cfg.pop("method")
+        ctrl = _core.Controller(method, controller.plant, **cfg)
+        sc = scenario.replace(**sc_over, plant_scale=tuple(sorted(scale.items())))
+        res = monte_carlo(ctrl, sc, seeds, n_threads=n_threads, executor=executor, progress=progress)
+        rows.append({**dict(zip(names, values)), "method": method, **res.summary()})
+    try:
+        import pandas as pd
+    except ImportError:
+        return rows
+    return pd.DataFrame(rows)

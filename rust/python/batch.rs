@@ -1,0 +1,70 @@
+//! `monte_carlo` for Python: the batch runs on worker threads with the GIL released, while
+//! the calling thread wakes every 50 ms to check for Ctrl-C and to report progress.
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use super::controller::PyController;
+use super::convert::{to_array1, IntoPyResult};
+use crate::monte_carlo::{monte_carlo as run_batch, BatchControl};
+use crate::scenario::Scenario;
+
+/// Per-seed metrics of `controller` on `scenario` (JSON) for every seed, in order.
+/// `progress`, if given, is called with the number of seeds done (from the calling thread).
+#[pyfunction]
+#[pyo3(signature = (controller, scenario, seeds, n_threads=None, progress=None))]
+pub fn monte_carlo<'py>(
+    py: Python<'py>,
+    controller: &PyController,
+    scenario: &str,
+    seeds: Vec<u64>,
+    n_threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let sc = Scenario::from_json(scenario).py()?;
+    let ctrl = controller.inner.clone();
+    let control = BatchControl::default();
+    let rows = std::thread::scope(|scope| -> PyResult<_> {
+        let worker = scope.spawn(|| run_batch(&ctrl, &sc, &seeds, n_threads, &control));
+        let mut reported = 0;
+        loop {
+            let finished = py.detach(|| {
+                std::thread::sleep(Duration::from_millis(50));
+                worker.is_finished()
+            });
+            let stop = py.check_signals().err();
+            let done = control.done.load(Ordering::Relaxed);
+            let callback_error = match (&progress, stop.is_none() && done != reported) {
+                (Some(cb), true) => cb.call1((done,)).err(),
+                _ => None,
+            };
+            reported = done;
+            if let Some(err) = stop.or(callback_error) {
+                control.cancel.store(true, Ordering::Relaxed);
+                let _ = py.detach(|| worker.join());
+                return Err(err);
+            }
+            if finished {
+                break;
+            }
+        }
+        match worker.join() {
+            Ok(r) => r.py(),
+            Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err("a worker thread panicked")),
+        }
+    })?;
+    let out = PyDict::new(py);
+    let col = |f: &dyn Fn(&crate::monte_carlo::SeedResult) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    out.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<u64>>())?;
+    out.set_item("mse", to_array1(py, col(&|r| r.metrics.mse)))?;
+    out.set_item("iafv", to_array1(py, col(&|r| r.metrics.iafv)))?;
+    out.set_item("max_abs_error", to_array1(py, col(&|r| r.metrics.max_abs_error)))?;
+    out.set_item("rms_torque", to_array1(py, col(&|r| r.metrics.rms_torque)))?;
+    out.set_item("chattering", to_array1(py, col(&|r| r.metrics.chattering)))?;
+    out.set_item("steps", rows.iter().map(|r| r.metrics.steps).collect::<Vec<usize>>())?;
+    out.set_item("success", rows.iter().map(|r| r.success).collect::<Vec<bool>>())?;
+    out.set_item("failed_step", rows.iter().map(|r| r.failed_step.map_or(-1, |k| k as i64)).collect::<Vec<i64>>())?;
+    Ok(out)
+}
