@@ -63,8 +63,14 @@ pub struct Controller<P, const N: usize, E = DelayEstimator<N>> {
     fixed: Option<PreparedModel<N>>,
     /// Full `(A, B)` of a user's model (`from_model`), column-major, for diagnostics.
     user_ab: Option<(Vec<f64>, Vec<f64>)>,
+    /// Per-joint torque limit (infinite when none); derived from the config, not serialised.
+    #[serde(skip, default = "infinite")]
     tau_max: SVector<f64, N>,
     memory: Memory<N, E>,
+}
+
+fn infinite<const N: usize>() -> SVector<f64, N> {
+    SVector::repeat(f64::INFINITY)
 }
 
 fn vector_or<const N: usize>(v: &Option<Vec<f64>>, default: f64) -> SVector<f64, N> {
@@ -138,9 +144,10 @@ where
         &self.memory
     }
 
-    /// Rebuilds what serde skips (the horizon) after deserialisation.
+    /// Rebuilds what serde skips (the horizon, the torque limit) after deserialisation.
     pub fn restore(&mut self) {
         self.horizon = Self::make_horizon(&self.config);
+        self.tau_max = vector_or(&self.config.tau_max, f64::INFINITY);
     }
 
     /// Clears the memory: back to the state right after construction.

@@ -99,8 +99,9 @@ def test_step_errors_leave_memory_unchanged():
     assert c._to_json() == state
 
 
-def test_pickle_and_copy_keep_configuration_and_memory():
-    c = Controller.stable("ditsmpc", tau_max=[500.0, 500.0])
+@pytest.mark.parametrize("kwargs", [{}, {"tau_max": [500.0, 500.0]}, {"model": "measured"}])
+def test_pickle_and_copy_keep_configuration_and_memory(kwargs):
+    c = Controller.stable("ditsmpc", **kwargs)
     s = np.array([0.1, 0.9, 0.0, 0.0])
     c.step(s, s, s)
     for other in (pickle.loads(pickle.dumps(c)), copy.copy(c), copy.deepcopy(c)):

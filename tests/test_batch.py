@@ -1,0 +1,86 @@
+"""monte_carlo and sweep: rows equal simulate seed by seed, whatever the threads or executor."""
+
+import concurrent.futures
+import pickle
+
+import numpy as np
+import pytest
+
+import ditsmpc
+from ditsmpc import Controller, monte_carlo, scenarios, simulate, sweep
+
+SC = scenarios.paper_main.replace(duration=5.0, torque_noise_sigma=1.0)
+FIELDS = ("mse", "iafv", "max_abs_error", "rms_torque", "chattering")
+
+
+def assert_same(a, b):
+    for f in ("seed", *FIELDS, "success", "failed_step", "steps"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
+@pytest.mark.parametrize("method", ["ditsmc", "aditsmc", "ditsmpc"])
+def test_threads_do_not_change_results_and_rows_equal_simulate(method):
+    c = Controller.stable(method)
+    seeds = [0, 5, 17, 2**40, 3]
+    one = monte_carlo(c, SC, seeds, n_threads=1, progress=False)
+    two = monte_carlo(c, SC, seeds, n_threads=2, progress=False)
+    assert_same(one, two)
+    for k, s in enumerate(seeds):
+        r = simulate(c, SC, seed=s)
+        assert (r.mse, r.iafv, r.max_abs_error) == (one.mse[k], one.iafv[k], one.max_abs_error[k])
+
+
+def test_divergent_seeds_are_counted_not_raised():
+    res = monte_carlo(Controller.paper("ditsmpc"), SC, 4, progress=False)
+    assert res.divergence_rate == 1.0 and np.all(res.failed_step >= 0)
+    assert np.isnan(res.summary()["mse_median"])
+
+
+def test_executor_matches_local_run():
+    c = Controller.stable("ditsmpc")
+    local = monte_carlo(c, SC, 10, progress=False)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as ex:
+        remote = monte_carlo(c, SC, 10, executor=ex, chunk_size=3, progress=False)
+    assert_same(local, remote)
+
+
+def test_dask_local_cluster_matches_local_run():
+    distributed = pytest.importorskip("distributed")
+    c = Controller.stable("aditsmc")
+    local = monte_carlo(c, SC, 8, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None, processes=True) as cluster:
+        with distributed.Client(cluster) as client:
+            remote = monte_carlo(c, SC, 8, executor=client.get_executor(), chunk_size=2, progress=False)
+    assert_same(local, remote)
+
+
+def test_progress_bar_and_pickle(capsys):
+    res = monte_carlo(Controller.stable("ditsmpc"), SC, 3, progress=True)
+    assert len(res.seed) == 3
+    assert pickle.loads(pickle.dumps(res)).iafv.tolist() == res.iafv.tolist()
+
+
+@pytest.mark.parametrize("seeds", [-1, [1.5], ["a"], [-3]])
+def test_bad_seeds(seeds):
+    with pytest.raises(ditsmpc.ParameterError):
+        monte_carlo(Controller.stable("ditsmpc"), SC, seeds, progress=False)
+
+
+def test_bad_threads():
+    with pytest.raises(ditsmpc.ParameterError):
+        monte_carlo(Controller.stable("ditsmpc"), SC, 2, n_threads=0, progress=False)
+
+
+def test_sweep_over_controller_scenario_and_plant_parameters():
+    pd = pytest.importorskip("pandas")
+    table = sweep(
+        Controller.stable("ditsmpc"), SC.replace(duration=2.0),
+        {"kappa": [0.01, 0.03], "torque_noise_sigma": [0.1, 1.0], "plant_scale.q01": [1.0, 1.2]},
+        seeds=3, progress=False,
+    )
+    assert isinstance(table, pd.DataFrame) and len(table) == 8
+    assert {"kappa", "torque_noise_sigma", "plant_scale.q01", "iafv_median", "iafv_p5", "iafv_p95", "divergence_rate"} <= set(table.columns)
+    # More noise means more torque variation.
+    low = table[(table.torque_noise_sigma == 0.1)].iafv_median.to_numpy()
+    high = table[(table.torque_noise_sigma == 1.0)].iafv_median.to_numpy()
+    assert np.all(high > low)
