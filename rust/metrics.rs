@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 pub struct Metrics {
     pub mse: f64,
     pub iafv: f64,
-    /// Largest `|e_i(t)|` with `t >= settling_time` (rad).
+    /// Largest `|e_i(t)|` with `t >= settling_time` (rad); NaN when no step is past it.
     pub max_abs_error: f64,
     /// `sqrt(mean tau_i^2)` (N m).
     pub rms_torque: f64,
@@ -27,6 +27,7 @@ pub struct MetricAccumulator<const N: usize> {
     sum_tau2: f64,
     iafv: f64,
     max_abs_error: f64,
+    settled_steps: usize,
     sign_changes: u64,
     increments: u64,
     steps: usize,
@@ -41,6 +42,7 @@ impl<const N: usize> Default for MetricAccumulator<N> {
             sum_tau2: 0.0,
             iafv: 0.0,
             max_abs_error: 0.0,
+            settled_steps: 0,
             sign_changes: 0,
             increments: 0,
             steps: 0,
@@ -58,6 +60,7 @@ impl<const N: usize> MetricAccumulator<N> {
         self.sum_tau2 += tau.norm_squared();
         if settled {
             self.max_abs_error = self.max_abs_error.max(e.amax());
+            self.settled_steps += 1;
         }
         if let Some(last) = self.last_tau {
             let delta = tau - last;
@@ -82,7 +85,7 @@ impl<const N: usize> MetricAccumulator<N> {
         Metrics {
             mse: mean(self.sum_e2),
             iafv: self.iafv,
-            max_abs_error: self.max_abs_error,
+            max_abs_error: if self.settled_steps == 0 { f64::NAN } else { self.max_abs_error },
             rms_torque: mean(self.sum_tau2).sqrt(),
             chattering: if self.increments == 0 { 0.0 } else { self.sign_changes as f64 / self.increments as f64 },
             steps: self.steps,
@@ -109,6 +112,9 @@ mod tests {
         assert_eq!(m.max_abs_error, 0.3);
         // Increments: (2, -1) then (-1, 2): both joints change sign.
         assert_eq!(m.chattering, 1.0);
+        let mut unsettled = MetricAccumulator::<2>::default();
+        unsettled.push(&errs[0], &taus[0], false);
+        assert!(unsettled.finish().max_abs_error.is_nan());
         assert!((m.rms_torque - ((1.0 + 9.0 + 1.0 + 4.0 + 1.0) / 6.0f64).sqrt()).abs() < 1e-15);
     }
 }
