@@ -97,21 +97,23 @@ def monte_carlo(
     seeds: Seeds,
     n_threads: Optional[int] = None,
     executor: Any = None,
-    progress: bool = True,
+    progress: Any = True,
     chunk_size: Optional[int] = None,
 ) -> MonteCarloResult:
     """Runs ``controller`` on ``scenario`` for every seed (``seeds``: a count K for 0..K-1, or a
     sequence). ``n_threads``: threads here (default: all cores). ``executor``: any
     ``concurrent.futures.Executor``; chunks of ``chunk_size`` seeds are submitted to it and each
-    chunk runs on ``n_threads`` threads of its worker. Divergent seeds are reported in
-    ``success`` and ``failed_step``; they never fail the batch."""
+    chunk runs on ``n_threads`` threads of its worker. ``progress``: True for a tqdm bar, False
+    for none, or an object with ``update(n)`` (e.g. a shared tqdm bar). Divergent seeds are
+    reported in ``success`` and ``failed_step``; they never fail the batch."""
     if not isinstance(scenario, Scenario):
         raise _core.ParameterError(f"scenario: expected a ditsmpc.Scenario, got {type(scenario).__name__}")
     if n_threads is not None and (not isinstance(n_threads, (int, np.integer)) or n_threads < 1):
         raise _core.ParameterError(f"n_threads: expected an integer >= 1 or None, got {n_threads!r}")
     seed_list = _seed_list(seeds)
     text = scenario.to_json()
-    bar = _progress_bar(len(seed_list), progress, f"{controller.method} on {scenario.name or 'scenario'}")
+    own_bar = not hasattr(progress, "update")
+    bar = _progress_bar(len(seed_list), progress, f"{controller.method} on {scenario.name or 'scenario'}") if own_bar else progress
     try:
         if executor is None:
             last = [0]
@@ -135,7 +137,7 @@ def monte_carlo(
                     bar.update(len(c))
             merged = _merge(parts)
     finally:
-        if bar is not None:
+        if bar is not None and own_bar:
             bar.close()
     return MonteCarloResult(
         **{k: merged[k] for k in merged}, method=controller.method, scenario=scenario.name, config=controller.config

@@ -34,3 +34,37 @@ def plot_result(result: Any, ax: Any = None) -> Any:
     ax[0].legend()
     ax[0].set_title(f"{result.method} on {result.scenario or 'scenario'} (seed {result.seed})")
     return fig
+
+
+def save(fig: Any, stem: str) -> None:
+    """Writes ``stem.png`` and ``stem.pdf`` and closes the figure."""
+    import matplotlib.pyplot as plt
+
+    fig.savefig(stem + ".png", dpi=130)
+    fig.savefig(stem + ".pdf")
+    plt.close(fig)
+
+
+def heatmap(table: Any, x: str, y: str, value: str, ax: Any = None, log: bool = True) -> Any:
+    """A heatmap of ``value`` over a two-parameter grid (a ``sweep`` table), e.g.
+    ``heatmap(table, "kappa", "torque_noise_sigma", "iafv_median")``."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    xs = sorted(set(table[x]))
+    ys = sorted(set(table[y]))
+    grid = np.full((len(ys), len(xs)), np.nan)
+    for _, row in table.iterrows():
+        grid[ys.index(row[y]), xs.index(row[x])] = row[value]
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+    else:
+        fig = ax.figure
+    norm = LogNorm() if log and np.nanmin(grid) > 0 else None
+    im = ax.imshow(grid, origin="lower", aspect="auto", norm=norm, cmap="viridis")
+    ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+    ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    fig.colorbar(im, ax=ax, label=value)
+    return fig

@@ -1,0 +1,61 @@
+"""Command line: ``python -m ditsmpc reproduce [--out DIR] [--preset paper|stable|both] [--seeds K]``
+and ``python -m ditsmpc calibrate``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import List, Optional
+
+
+def _print_table(rows) -> None:
+    print(f"{'experiment':40s} {'preset':6s} {'method':8s} {'MSE median':>11s} {'paper MSE':>10s} {'IAFV median':>12s} {'paper IAFV':>10s} {'diverged':>9s}")
+    for r in rows:
+        div = r["divergence_rate"]
+        mse = "diverged" if div >= 1 else f"{r['mse_median']:.3g}"
+        iafv = "diverged" if div >= 1 else f"{r['iafv_median']:.3g}"
+        pm = "" if r["paper_mse"] != r["paper_mse"] else f"{r['paper_mse']:.3g}"
+        pi = "" if r["paper_iafv"] != r["paper_iafv"] else f"{r['paper_iafv']:.3g}"
+        label = r["experiment"] + (f" [{r['overrides']}]" if r["overrides"] and r["experiment"] == "Table 2" else "")
+        print(f"{label[:40]:40s} {r['preset']:6s} {r['method']:8s} {mse:>11s} {pm:>10s} {iafv:>12s} {pi:>10s} {100 * div:8.0f}%")
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m ditsmpc", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser("reproduce", help="Table 2 and Figs. 4-14 of the paper, beside the paper's numbers")
+    rep.add_argument("--out", default="reproduce_out", help="output folder (default: reproduce_out)")
+    rep.add_argument("--preset", choices=["paper", "stable", "both"], default="both")
+    rep.add_argument("--seeds", type=int, default=100, help="noise seeds 0..K-1 per experiment (default 100)")
+    rep.add_argument("--no-figures", action="store_true", help="only the table")
+    rep.add_argument("--no-progress", action="store_true")
+    cal = sub.add_parser("calibrate", help="sweep the torque-noise sigma against Table 2's DITSMPC IAFV")
+    cal.add_argument("--seeds", type=int, default=50)
+    args = parser.parse_args(argv)
+
+    if args.command == "reproduce":
+        if args.seeds < 1:
+            parser.error("--seeds must be >= 1")
+        from ditsmpc.reproduce import reproduce
+
+        presets = ["paper", "stable"] if args.preset == "both" else [args.preset]
+        start = time.perf_counter()
+        rows = reproduce(args.out, presets, args.seeds, progress=not args.no_progress, figures=not args.no_figures)
+        _print_table(rows)
+        print(f"\nwrote {args.out}/table.md, table.csv" + ("" if args.no_figures else " and figures (PNG, PDF)")
+              + f" in {time.perf_counter() - start:.1f} s; seeds 0..{args.seeds - 1}")
+        return 0
+    if args.command == "calibrate":
+        from ditsmpc.reproduce import calibrate_sigma
+
+        res = calibrate_sigma(seeds=args.seeds)
+        for s, v in zip(res["sigmas"], res["iafv_median"]):
+            print(f"sigma = {s:6.3f} N m   DITSMPC IAFV median = {v:.4g} N m")
+        print(f"sigma matching the paper's {res['target_iafv']:.3g}: {res['sigma']:.4f} N m")
+        return 0
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
