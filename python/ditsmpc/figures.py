@@ -59,22 +59,24 @@ def tracking(runs: Dict[str, SimulationResult], scenario, title: str):
 
 
 def errors(runs: Dict[str, SimulationResult], joint: int, title: str, window=ZOOM):
+    """Top: |e| of every law over the whole run (log scale, so laws of very different size stay
+    readable). Below: the zoom window, one row per law with its own scale."""
     plt = _plt()
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), constrained_layout=True)
+    fig, axes = plt.subplots(len(runs) + 1, 1, figsize=(8, 2.0 * (len(runs) + 1) + 0.6), constrained_layout=True)
     for m, r in runs.items():
         n = r.tau.shape[0]
-        tt, ee = decimate(r.t[:n], r.e)
-        axes[0].plot(tt, ee[:, joint], color=COLOR[m], lw=0.8, label=LABEL[m])
-        tw, ew, _ = _window(r, *window)
-        axes[1].plot(tw, ew[:, joint], color=COLOR[m], lw=0.8, label=LABEL[m])
-    axes[0].set_ylabel(f"$e_{joint + 1} = q_{joint + 1} - q_{{r,{joint + 1}}}$ (rad)")
+        tt, ee = decimate(r.t[:n], np.abs(r.e))
+        axes[0].semilogy(tt, ee[:, joint] + 1e-12, color=COLOR[m], lw=0.6, label=LABEL[m])
+    axes[0].set_ylabel(f"$|e_{joint + 1}|$ (rad)")
     axes[0].set_xlabel("time (s)")
     axes[0].set_title(title)
-    axes[1].set_ylabel(f"$e_{joint + 1}$ (rad), zoom")
-    axes[1].set_xlabel(f"time (s), window [{window[0]:g}, {window[1]:g}] s")
     axes[0].legend(ncol=3, fontsize=8)
-    for ax in axes:
+    for ax, (m, r) in zip(axes[1:], runs.items()):
+        tw, ew, _ = _window(r, *window)
+        ax.plot(tw, ew[:, joint], color=COLOR[m], lw=0.7)
+        ax.set_ylabel(f"{LABEL[m]}\n$e_{joint + 1}$ (rad)")
         ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    axes[-1].set_xlabel(f"time (s), window [{window[0]:g}, {window[1]:g}] s")
     return fig
 
 
@@ -118,9 +120,10 @@ def paper_preset_failure(runs: Dict[str, SimulationResult]):
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5), constrained_layout=True)
     for m, r in runs.items():
         k = np.arange(r.tau.shape[0])
-        axes[0].semilogy(k, np.abs(r.tau[:, 0]) + 1e-12, "o-", color=COLOR[m], ms=3, label=f"{LABEL[m]} ({r.message.split(':')[0]})")
+        axes[0].plot(k, r.tau[:, 0], "o-", color=COLOR[m], ms=3, label=f"{LABEL[m]} ({r.message.split(':')[0]})")
         axes[1].plot(np.arange(r.q.shape[0]), r.q[:, 0] - r.q[0, 0], "o-", color=COLOR[m], ms=3, label=LABEL[m])
-    axes[0].set_ylabel("$|\\tau_1|$ (N m)")
+    axes[0].set_yscale("symlog", linthresh=100.0)
+    axes[0].set_ylabel("$\\tau_1$ (N m), symmetric log")
     axes[1].set_ylabel("$q_1(k) - q_1(0)$ (rad)")
     axes[1].set_xlabel("step k (Ts = 0.01 s)")
     axes[0].legend(fontsize=7)
@@ -178,7 +181,7 @@ def fixed_model(fixed: Dict[str, SimulationResult], reference: Dict[str, Simulat
             ax.semilogy(tt, ee + 1e-12, style, color=COLOR[m], lw=1, label=f"{LABEL[m]}, {lab}")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("max over joints of |e| (rad)")
-    ax.set_title("P4: complex trajectory, stable preset with one fixed model vs. models along the reference")
+    ax.set_title("P4: complex trajectory, one fixed model vs. models along the reference")
     ax.legend(fontsize=7, ncol=2)
     return fig
 

@@ -136,7 +136,7 @@ def write_csv(rows: List[Dict[str, Any]], path: str) -> None:
 def calibrate_sigma(
     target_iafv: float = PAPER_TABLE2["ditsmpc"][1],
     method: str = "ditsmpc",
-    sigmas: Sequence[float] = (0.0, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2),
+    sigmas: Sequence[float] = (0.0, 0.01, 0.02, 0.025, 0.03, 0.05, 0.1, 0.2),
     seeds: int = 50,
     progress: bool = False,
 ) -> Dict[str, Any]:

@@ -16,9 +16,9 @@ import math
 from ditsmpc.scenario import Scenario, Sinusoids
 
 #: Torque noise of ``paper_main`` (N m). The paper says only "white noise interference";
-#: this value is the round number nearest to the calibration against Table 2's DITSMPC IAFV
+#: 0.025 is the round value nearest to the calibration against Table 2's DITSMPC IAFV (0.0252)
 #: (docs/REPRODUCTION.md, section "Noise calibration").
-PAPER_SIGMA = 0.1
+PAPER_SIGMA = 0.025
 
 paper_main = Scenario(
     name="paper_main",
