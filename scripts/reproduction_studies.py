@@ -89,5 +89,14 @@ def main():
             print(f"| {m} | {row.torque_noise_sigma} | {fmt(row.mse_median)} | {fmt(row.iafv_median)} | {fmt(row.max_abs_error_median)} |")
 
 
+    print("\n## kappa x sigma heatmap (DITSMPC, stable preset): docs/figures/sweep_kappa_sigma_ditsmpc.png")
+    from ditsmpc.plotting import heatmap, save
+
+    grid = sweep(Controller.stable("ditsmpc"), main_sc, {"kappa": [0.005, 0.01, 0.02, 0.03, 0.05], "torque_noise_sigma": [0.0, 0.025, 0.1, 0.5, 1.0]}, min(k, 20), progress=False)
+    fig = heatmap(grid, "kappa", "torque_noise_sigma", "iafv_median", xlabel="kappa (s)", ylabel="torque noise sigma (N m)")
+    fig.axes[0].set_title("DITSMPC IAFV median (N m), paper_main")
+    save(fig, "docs/figures/sweep_kappa_sigma_ditsmpc")
+
+
 if __name__ == "__main__":
     main()

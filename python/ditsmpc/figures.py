@@ -200,22 +200,29 @@ def ditsmc_switching(constant: SimulationResult, reaching: SimulationResult):
 
 
 def distributions(results: Dict[str, "object"], metric: str, title: str):
-    """Box plots of one metric per law over seeds (Monte Carlo results)."""
+    """One panel per law (each with its own scale, since the laws differ by orders of magnitude):
+    a box plot of the metric over the seeds that succeeded, with every seed as a dot."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     labels = list(results)
-    data = [getattr(results[k], metric)[results[k].success] for k in labels]
-    ax.boxplot(data, whis=(5, 95), showfliers=False)
-    ax.set_xticks(range(1, len(labels) + 1), [LABEL.get(k, k) for k in labels])
-    ax.set_yscale("log")
+    fig, axes = plt.subplots(1, len(labels), figsize=(3.2 * len(labels), 4.2), constrained_layout=True)
     unit = {"mse": "rad²", "iafv": "N m", "max_abs_error": "rad"}.get(metric, "")
-    ax.set_ylabel(f"{metric} ({unit}); box: quartiles, whiskers: 5-95 %")
-    ax.set_title(title)
+    rng = np.random.default_rng(0)
+    for ax, k in zip(np.atleast_1d(axes), labels):
+        r = results[k]
+        v = getattr(r, metric)[r.success]
+        ax.boxplot([v], whis=(5, 95), showfliers=False, widths=0.5)
+        ax.plot(1 + 0.08 * rng.standard_normal(v.size), v, ".", color=COLOR.get(k, "k"), alpha=0.3, ms=3)
+        ax.set_xticks([1], [LABEL.get(k, k)])
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+        ax.set_title(f"{100 * (1 - np.mean(r.success)):.0f} % diverged", fontsize=9)
+    np.atleast_1d(axes)[0].set_ylabel(f"{metric} ({unit}); box: quartiles, whiskers: 5-95 %")
+    fig.suptitle(title)
     return fig
 
 
-def write_all(out: str, presets: Sequence[str] = ("paper", "stable")) -> List[str]:
-    """Renders every figure into ``out``; returns the file stems."""
+def write_all(out: str, presets: Sequence[str] = ("paper", "stable"), batches: Optional[Dict[str, object]] = None) -> List[str]:
+    """Renders every figure into ``out``; returns the file stems. ``batches`` (Monte Carlo
+    results by ``preset/method``) adds the distributions over seeds."""
     written = []
 
     def put(fig, name):
@@ -243,4 +250,9 @@ def write_all(out: str, presets: Sequence[str] = ("paper", "stable")) -> List[st
         put(fixed_model(fixed, cx), "p4_fixed_model_complex")
         reaching = simulate(_core.Controller.stable("ditsmc", switching="reaching"), scenarios.paper_main, seed=0)
         put(ditsmc_switching(main["ditsmc"], reaching), "p5_ditsmc_switching")
+        stable = {m: batches[f"stable/{m}"] for m in METHODS if batches and f"stable/{m}" in batches}
+        if stable:
+            n = len(next(iter(stable.values())).seed)
+            for metric in ("mse", "iafv", "max_abs_error"):
+                put(distributions(stable, metric, f"{metric} over {n} seeds, paper_main, stable preset"), f"mc_{metric}_distribution_stable")
     return written

@@ -45,7 +45,7 @@ def save(fig: Any, stem: str) -> None:
     plt.close(fig)
 
 
-def heatmap(table: Any, x: str, y: str, value: str, ax: Any = None, log: bool = True) -> Any:
+def heatmap(table: Any, x: str, y: str, value: str, ax: Any = None, log: bool = True, xlabel: str = "", ylabel: str = "") -> Any:
     """A heatmap of ``value`` over a two-parameter grid (a ``sweep`` table), e.g.
     ``heatmap(table, "kappa", "torque_noise_sigma", "iafv_median")``."""
     import matplotlib.pyplot as plt
@@ -64,7 +64,7 @@ def heatmap(table: Any, x: str, y: str, value: str, ax: Any = None, log: bool = 
     im = ax.imshow(grid, origin="lower", aspect="auto", norm=norm, cmap="viridis")
     ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
     ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(xlabel or x)
+    ax.set_ylabel(ylabel or y)
     fig.colorbar(im, ax=ax, label=value)
     return fig

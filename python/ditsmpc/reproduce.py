@@ -79,8 +79,11 @@ def summarize(exp: Experiment, res: MonteCarloResult) -> Dict[str, Any]:
     }
 
 
-def run_table(presets: Sequence[str], seeds: int, progress: bool = True, n_threads: Optional[int] = None) -> List[Dict[str, Any]]:
-    """Every experiment over seeds ``0..seeds-1``, with one progress bar for all of them."""
+def run_table(
+    presets: Sequence[str], seeds: int, progress: bool = True, n_threads: Optional[int] = None, results: Optional[Dict[str, MonteCarloResult]] = None
+) -> List[Dict[str, Any]]:
+    """Every experiment over seeds ``0..seeds-1``, with one progress bar for all of them.
+    If ``results`` is a dict, the Table 2 batches are stored in it by ``preset/method``."""
     rows = []
     exps = experiments(presets)
     bar = None
@@ -94,6 +97,8 @@ def run_table(presets: Sequence[str], seeds: int, progress: bool = True, n_threa
                 bar.set_postfix_str(f"{exp.preset} {exp.method} {exp.scenario.name}")
             res = monte_carlo(exp.controller(), exp.scenario, seeds, n_threads=n_threads, progress=bar if bar is not None else False)
             rows.append(summarize(exp, res))
+            if results is not None and exp.label == "Table 2" and not exp.overrides:
+                results[f"{exp.preset}/{exp.method}"] = res
     finally:
         if bar is not None:
             bar.close()
@@ -163,7 +168,8 @@ def reproduce(
 ) -> List[Dict[str, Any]]:
     """Writes ``table.md``, ``table.csv`` and the figures into ``out``; returns the rows."""
     os.makedirs(out, exist_ok=True)
-    rows = run_table(presets, seeds, progress=progress)
+    batches: Dict[str, MonteCarloResult] = {}
+    rows = run_table(presets, seeds, progress=progress, results=batches)
     md = markdown_table(rows)
     with open(os.path.join(out, "table.md"), "w") as f:
         f.write(f"Seeds 0..{seeds - 1}; scenario defaults of ditsmpc {_core.__version__}.\n\n" + md)
@@ -171,5 +177,5 @@ def reproduce(
     if figures:
         from ditsmpc import figures as figs
 
-        figs.write_all(out, presets)
+        figs.write_all(out, presets, batches)
     return rows
