@@ -1,4 +1,5 @@
 //! Cross-module tests of the core (unit tests live beside the code).
 
 mod closed_loop;
+mod generic_plant;
 mod laws;
