@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::metrics::Metrics;
 use crate::plant::Plant;
 use crate::scenario::Scenario;
-use crate::simulate::{prepare, run};
+use crate::simulate::{prepare, run, Trajectory};
 
 /// The summary of one seed.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +21,9 @@ pub struct SeedResult {
     pub metrics: Metrics,
     pub success: bool,
     pub failed_step: Option<usize>,
+    pub message: String,
+    /// The time series, only when the batch was asked to record them.
+    pub trajectory: Option<Trajectory>,
 }
 
 /// Shared flags between a batch and whoever watches it: seeds done, and a stop request.
@@ -30,7 +33,8 @@ pub struct BatchControl {
     pub cancel: AtomicBool,
 }
 
-/// Runs every seed on `n_threads` threads (`None`: rayon's default, one per core). Stops early
+/// Runs every seed on `n_threads` threads (`None`: rayon's default, one per core); with
+/// `record`, each row keeps its time series (memory then grows with seeds x steps). Stops early
 /// with `Error::Parameter { name: "cancelled" }` if `control.cancel` is set; a seed that diverges
 /// is reported in its row, never as an error of the batch.
 pub fn monte_carlo<P: Plant<N>, const N: usize>(
@@ -38,6 +42,7 @@ pub fn monte_carlo<P: Plant<N>, const N: usize>(
     scenario: &Scenario,
     seeds: &[u64],
     n_threads: Option<usize>,
+    record: bool,
     control: &BatchControl,
 ) -> Result<Vec<SeedResult>>
 where
@@ -51,9 +56,9 @@ where
         if control.cancel.load(Ordering::Relaxed) {
             return None;
         }
-        let r = run(controller, scenario, &plant, &models, seed, false);
+        let r = run(controller, scenario, &plant, &models, seed, record);
         control.done.fetch_add(1, Ordering::Relaxed);
-        Some(SeedResult { seed, metrics: r.metrics, success: r.success, failed_step: r.failed_step })
+        Some(SeedResult { seed, metrics: r.metrics, success: r.success, failed_step: r.failed_step, message: r.message, trajectory: r.trajectory })
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n_threads.unwrap_or(0))
@@ -85,12 +90,14 @@ mod tests {
         let c = Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
         let sc = scenario();
         let seeds: Vec<u64> = (0..12).map(|k| k * 7 + 1).collect();
-        let one = monte_carlo(&c, &sc, &seeds, Some(1), &BatchControl::default()).unwrap();
-        let two = monte_carlo(&c, &sc, &seeds, Some(2), &BatchControl::default()).unwrap();
+        let one = monte_carlo(&c, &sc, &seeds, Some(1), false, &BatchControl::default()).unwrap();
+        let two = monte_carlo(&c, &sc, &seeds, Some(2), false, &BatchControl::default()).unwrap();
         assert_eq!(one, two);
         for row in &one {
             assert_eq!(simulate(&c, &sc, row.seed, false).unwrap().metrics, row.metrics);
         }
+        let recorded = monte_carlo(&c, &sc, &seeds[..2], Some(2), true, &BatchControl::default()).unwrap();
+        assert_eq!(recorded[1].trajectory, simulate(&c, &sc, seeds[1], true).unwrap().trajectory);
     }
 
     #[test]
@@ -98,7 +105,7 @@ mod tests {
         let c = Controller::new(Arm2::default(), ControllerConfig::stable(Method::Aditsmc)).unwrap();
         let control = BatchControl::default();
         control.cancel.store(true, Ordering::Relaxed);
-        let err = monte_carlo(&c, &scenario(), &[1, 2, 3], Some(1), &control).unwrap_err();
+        let err = monte_carlo(&c, &scenario(), &[1, 2, 3], Some(1), false, &control).unwrap_err();
         assert!(matches!(err, Error::Parameter { ref name, .. } if name == "cancelled"));
     }
 }

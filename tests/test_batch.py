@@ -9,7 +9,7 @@ import pytest
 import ditsmpc
 from ditsmpc import Controller, monte_carlo, scenarios, simulate, sweep
 
-SC = scenarios.paper_main.replace(duration=5.0, torque_noise_sigma=1.0)
+SC = scenarios.paper_main.replace(duration=5.0, torque_noise_sigma=1.0, settling_time=1.0)
 FIELDS = ("mse", "iafv", "max_abs_error", "rms_torque", "chattering")
 
 
@@ -84,3 +84,14 @@ def test_sweep_over_controller_scenario_and_plant_parameters():
     low = table[(table.torque_noise_sigma == 0.1)].iafv_median.to_numpy()
     high = table[(table.torque_noise_sigma == 1.0)].iafv_median.to_numpy()
     assert np.all(high > low)
+
+
+def test_trajectories_on_request_equal_simulate():
+    c = Controller.stable("ditsmpc")
+    res = monte_carlo(c, SC, [4, 9], trajectories=True, progress=False)
+    assert monte_carlo(c, SC, [4, 9], progress=False).trajectories is None
+    for seed, r in zip([4, 9], res.trajectories):
+        s = simulate(c, SC, seed=seed)
+        np.testing.assert_array_equal(r.tau, s.tau)
+        np.testing.assert_array_equal(r.q, s.q)
+        assert (r.iafv, r.success, r.message, r.seed) == (s.iafv, s.success, s.message, s.seed)

@@ -133,4 +133,5 @@ def monte_carlo(
     seeds: Sequence[int],
     n_threads: Optional[int] = None,
     progress: Optional[Callable[[int], Any]] = None,
+    record: bool = False,
 ) -> Dict[str, Any]: ...

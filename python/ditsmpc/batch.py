@@ -38,6 +38,8 @@ class MonteCarloResult:
     method: str = ""
     scenario: str = ""
     config: Dict[str, Any] = field(default_factory=dict)
+    #: One ``SimulationResult`` per seed when ``monte_carlo(..., trajectories=True)``.
+    trajectories: Optional[List[Any]] = None
 
     @property
     def divergence_rate(self) -> float:
@@ -78,9 +80,9 @@ def _seed_list(seeds: Seeds) -> List[int]:
     return out
 
 
-def _run_chunk(controller: _core.Controller, scenario_json: str, seeds: List[int], n_threads: Optional[int]) -> Dict[str, Any]:
+def _run_chunk(controller: _core.Controller, scenario_json: str, seeds: List[int], n_threads: Optional[int], record: bool = False) -> Dict[str, Any]:
     """One chunk of seeds (module level, so executors can pickle it)."""
-    return _core.monte_carlo(controller, scenario_json, seeds, n_threads, None)
+    return _core.monte_carlo(controller, scenario_json, seeds, n_threads, None, record)
 
 
 def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
@@ -88,7 +90,10 @@ def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
     keys = ("seed", *METRICS, "steps", "success", "failed_step")
     if not parts:
         return {k: np.array([]) for k in keys}
-    return {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
+    merged: Dict[str, Any] = {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
+    if all("trajectories" in p for p in parts):
+        merged["trajectories"] = [t for p in parts for t in p["trajectories"]]
+    return merged
 
 
 def monte_carlo(
@@ -99,13 +104,16 @@ def monte_carlo(
     executor: Any = None,
     progress: Any = True,
     chunk_size: Optional[int] = None,
+    trajectories: bool = False,
 ) -> MonteCarloResult:
     """Runs ``controller`` on ``scenario`` for every seed (``seeds``: a count K for 0..K-1, or a
     sequence). ``n_threads``: threads here (default: all cores). ``executor``: any
     ``concurrent.futures.Executor``; chunks of ``chunk_size`` seeds are submitted to it and each
     chunk runs on ``n_threads`` threads of its worker. ``progress``: True for a tqdm bar, False
     for none, or an object with ``update(n)`` (e.g. a shared tqdm bar). Divergent seeds are
-    reported in ``success`` and ``failed_step``; they never fail the batch."""
+    reported in ``success`` and ``failed_step``; they never fail the batch. Memory grows with
+    the number of seeds only; ``trajectories=True`` also keeps every seed's time series (as
+    ``SimulationResult`` objects, equal to ``simulate``'s), which grows with seeds x steps."""
     if not isinstance(scenario, Scenario):
         raise _core.ParameterError(f"scenario: expected a ditsmpc.Scenario, got {type(scenario).__name__}")
     if n_threads is not None and (not isinstance(n_threads, (int, np.integer)) or n_threads < 1):
@@ -122,14 +130,14 @@ def monte_carlo(
                 bar.update(done - last[0])
                 last[0] = done
 
-            raw = _core.monte_carlo(controller, text, seed_list, n_threads, report if bar is not None else None)
+            raw = _core.monte_carlo(controller, text, seed_list, n_threads, report if bar is not None else None, trajectories)
             if bar is not None:
                 report(len(seed_list))
             merged = _merge([raw])
         else:
             size = chunk_size or max(1, math.ceil(len(seed_list) / 32))
             chunks = [seed_list[i : i + size] for i in range(0, len(seed_list), size)]
-            futures = [executor.submit(_run_chunk, controller, text, c, n_threads) for c in chunks]
+            futures = [executor.submit(_run_chunk, controller, text, c, n_threads, trajectories) for c in chunks]
             parts = []
             for fut, c in zip(futures, chunks):
                 parts.append(fut.result())
@@ -139,9 +147,15 @@ def monte_carlo(
     finally:
         if bar is not None and own_bar:
             bar.close()
-    return MonteCarloResult(
-        **{k: merged[k] for k in merged}, method=controller.method, scenario=scenario.name, config=controller.config
-    )
+    series = merged.pop("trajectories", None)
+    result = MonteCarloResult(**merged, method=controller.method, scenario=scenario.name, config=controller.config)
+    if series is not None:
+        from ditsmpc.simulate import result_from_core
+
+        result.trajectories = [
+            result_from_core(raw, raw["metrics"], controller, scenario, int(seed)) for raw, seed in zip(series, result.seed)
+        ]
+    return result
 
 
 def _progress_bar(total: int, enabled: bool, desc: str) -> Any:

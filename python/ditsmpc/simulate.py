@@ -86,11 +86,15 @@ def simulate(controller: _core.Controller, scenario: Scenario, seed: int = 0) ->
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or not 0 <= int(seed) < 2**64:
         raise _core.ParameterError(f"seed: expected an integer in [0, 2**64), got {seed!r}")
     raw = _core.simulate(controller, scenario.to_json(), int(seed), True)
-    m = raw["metrics"]
+    return result_from_core(raw, raw["metrics"], controller, scenario, int(seed))
+
+
+def result_from_core(raw: Dict[str, Any], m: Dict[str, Any], controller: _core.Controller, scenario: Scenario, seed: int) -> SimulationResult:
+    """A ``SimulationResult`` from the core's arrays ``raw`` and metrics ``m``."""
     return SimulationResult(
         t=raw["t"], q=raw["q"], dq=raw["dq"], tau=raw["tau"], d=raw["d"], e=raw["e"], h=raw["h"],
         mse=m["mse"], iafv=m["iafv"], max_abs_error=m["max_abs_error"], rms_torque=m["rms_torque"],
         chattering=m["chattering"], success=raw["success"], message=raw["message"],
         failed_step=raw["failed_step"], method=controller.method, scenario=scenario.name,
-        seed=int(seed), config=controller.config,
+        seed=seed, config=controller.config,
     )

@@ -8,13 +8,15 @@ use std::time::Duration;
 
 use super::controller::PyController;
 use super::convert::{to_array1, IntoPyResult};
+use super::simulate::run_dict;
 use crate::monte_carlo::{monte_carlo as run_batch, BatchControl};
 use crate::scenario::Scenario;
 
 /// Per-seed metrics of `controller` on `scenario` (JSON) for every seed, in order.
 /// `progress`, if given, is called with the number of seeds done (from the calling thread).
+/// With `record`, `trajectories` holds one dict of time series per seed.
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, seeds, n_threads=None, progress=None))]
+#[pyo3(signature = (controller, scenario, seeds, n_threads=None, progress=None, record=false))]
 pub fn monte_carlo<'py>(
     py: Python<'py>,
     controller: &PyController,
@@ -22,12 +24,13 @@ pub fn monte_carlo<'py>(
     seeds: Vec<u64>,
     n_threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
+    record: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sc = Scenario::from_json(scenario).py()?;
     let ctrl = controller.inner.clone();
     let control = BatchControl::default();
-    let rows = std::thread::scope(|scope| -> PyResult<_> {
-        let worker = scope.spawn(|| run_batch(&ctrl, &sc, &seeds, n_threads, &control));
+    let mut rows = std::thread::scope(|scope| -> PyResult<_> {
+        let worker = scope.spawn(|| run_batch(&ctrl, &sc, &seeds, n_threads, record, &control));
         let mut reported = 0;
         loop {
             let finished = py.detach(|| {
@@ -66,5 +69,12 @@ pub fn monte_carlo<'py>(
     out.set_item("steps", rows.iter().map(|r| r.metrics.steps).collect::<Vec<usize>>())?;
     out.set_item("success", rows.iter().map(|r| r.success).collect::<Vec<bool>>())?;
     out.set_item("failed_step", rows.iter().map(|r| r.failed_step.map_or(-1, |k| k as i64)).collect::<Vec<i64>>())?;
+    if record {
+        let list = pyo3::types::PyList::empty(py);
+        for row in rows.iter_mut() {
+            list.append(run_dict(py, row.success, &row.message, row.failed_step, &row.metrics, row.trajectory.take(), sc.ts)?)?;
+        }
+        out.set_item("trajectories", list)?;
+    }
     Ok(out)
 }

@@ -54,20 +54,33 @@ pub fn simulate<'py>(py: Python<'py>, controller: &PyController, scenario: &str,
     let sc = Scenario::from_json(scenario).py()?;
     let ctrl = controller.inner.clone();
     let res = py.detach(|| crate::simulate::simulate(&ctrl, &sc, seed, record)).py()?;
+    run_dict(py, res.success, &res.message, res.failed_step, &res.metrics, res.trajectory, sc.ts)
+}
+
+/// One run as a dict: success, message, failed_step, metrics, and (if recorded) `t`, `q`, `dq`
+/// ((steps + 1) rows) and `tau`, `d`, `e`, `h` (steps rows).
+pub fn run_dict<'py>(
+    py: Python<'py>,
+    success: bool,
+    message: &str,
+    failed_step: Option<usize>,
+    metrics: &Metrics,
+    trajectory: Option<crate::simulate::Trajectory>,
+    ts: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
-    out.set_item("success", res.success)?;
-    out.set_item("message", res.message)?;
-    out.set_item("failed_step", res.failed_step)?;
-    out.set_item("metrics", metrics_dict(py, &res.metrics)?)?;
-    if let Some(t) = res.trajectory {
-        let steps = t.tau.len() / 2;
-        let time: Vec<f64> = (0..=steps).map(|k| k as f64 * sc.ts).collect();
-        out.set_item("t", to_array1(py, time))?;
-        out.set_item("q", to_array2(py, steps + 1, 2, t.q)?)?;
-        out.set_item("dq", to_array2(py, steps + 1, 2, t.dq)?)?;
-        for (name, v) in [("tau", t.tau), ("d", t.d), ("e", t.e), ("h", t.h)] {
-            out.set_item(name, to_array2(py, steps, 2, v)?)?;
-        }
+    out.set_item("success", success)?;
+    out.set_item("message", message)?;
+    out.set_item("failed_step", failed_step)?;
+    out.set_item("metrics", metrics_dict(py, metrics)?)?;
+    let Some(t) = trajectory else { return Ok(out) };
+    let steps = t.tau.len() / 2;
+    let time: Vec<f64> = (0..=steps).map(|k| k as f64 * ts).collect();
+    out.set_item("t", to_array1(py, time))?;
+    out.set_item("q", to_array2(py, steps + 1, 2, t.q)?)?;
+    out.set_item("dq", to_array2(py, steps + 1, 2, t.dq)?)?;
+    for (name, v) in [("tau", t.tau), ("d", t.d), ("e", t.e), ("h", t.h)] {
+        out.set_item(name, to_array2(py, steps, 2, v)?)?;
     }
     Ok(out)
 }
