@@ -1,1 +1,137 @@
-fn main(){}
+//! Loop-rate benchmarks (criterion): one controller step per law and model mode, one closed-loop
+//! step, and whole runs of `paper_main` (30,000 steps).
+//!
+//! Run: `cargo bench --bench loop_rate` (a group: `cargo bench --bench loop_rate -- controller_step`).
+//! Figures and targets: BENCHMARKS.md.
+//!
+//! The controller steps are fed a recorded closed-loop trajectory (measured state and reference
+//! samples, cycled), so that the sliding variable, the integral and the delay estimate take the
+//! values of a real run instead of one repeated point.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use ditsmpc::config::{ControllerConfig, Method, ModelMode};
+use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
+use ditsmpc::simulate::{prepare, run};
+use ditsmpc::{simulate, Arm2, Controller, State};
+use nalgebra::Vector2;
+use std::hint::black_box;
+use std::time::Duration;
+
+const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
+
+/// `ditsmpc.scenarios.paper_main` (python/ditsmpc/scenarios.py), `duration` seconds long.
+fn paper_main(duration: f64) -> Scenario {
+    let terms = vec![
+        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
+        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+    ];
+    let reference = serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).expect("reference to JSON");
+    Scenario::from_json(&format!(
+        r#"{{"name": "paper_main", "reference": {reference}, "duration": {duration}, "Ts": 0.01,
+            "torque_noise_sigma": 0.1, "settling_time": 5.0}}"#
+    ))
+    .expect("paper_main")
+}
+
+/// The stable preset; `fixed` replaces the model along the reference by one linearization at
+/// `q0 = (0, 0)` (the fixed model that completes paper_main for every law; `q0` = the first
+/// reference sample diverges: see BENCHMARKS.md).
+fn config(method: Method, model: ModelMode) -> ControllerConfig {
+    let q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
+    ControllerConfig { model, q0, ..ControllerConfig::stable(method) }
+}
+
+fn controller(method: Method, model: ModelMode) -> Controller<Arm2, 2> {
+    Controller::new(Arm2::default(), config(method, model)).expect("controller")
+}
+
+/// `(s, r, r_next)` along a recorded stable-preset run of `steps` steps.
+fn recorded_inputs(method: Method, steps: usize) -> Vec<(State<2>, State<2>, State<2>)> {
+    let sc = paper_main(steps as f64 * 0.01);
+    let res = simulate(&controller(method, ModelMode::Reference), &sc, 0, true).expect("simulate");
+    assert!(res.success, "{}", res.message);
+    let t = res.trajectory.expect("trajectory");
+    (0..steps)
+        .map(|k| {
+            let s = State::new(Vector2::new(t.q[2 * k], t.q[2 * k + 1]), Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]));
+            (s, sc.reference_at::<2>(k), sc.reference_at::<2>(k + 1))
+        })
+        .collect()
+}
+
+fn controller_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("controller_step");
+    for model in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
+        for method in LAWS {
+            let inputs = recorded_inputs(method, 1024);
+            let mut ctrl = controller(method, model);
+            let mut i = 0;
+            let id = BenchmarkId::new(format!("{model:?}").to_lowercase(), method.name());
+            group.bench_function(id, |b| {
+                b.iter(|| {
+                    let (s, r, rn) = &inputs[i];
+                    i = (i + 1) % inputs.len();
+                    black_box(ctrl.step(black_box(s), black_box(r), black_box(rn))).expect("step")
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// Closed-loop steps: `run` (plant RK4 + controller + noise, no recording) over 3,000 steps of
+/// paper_main, reported per step (throughput = steps). For `reference` the models along the
+/// reference are prepared once, outside the timing, as `simulate` and `monte_carlo` do.
+fn closed_loop_step(c: &mut Criterion) {
+    let steps = 3_000;
+    let sc = paper_main(steps as f64 * 0.01);
+    let mut group = c.benchmark_group("closed_loop_step");
+    group.throughput(Throughput::Elements(steps as u64));
+    for model in [ModelMode::Fixed, ModelMode::Reference] {
+        for method in LAWS {
+            let ctrl = controller(method, model);
+            let (plant, models) = prepare(&ctrl, &sc).expect("prepare");
+            let id = BenchmarkId::new(format!("{model:?}").to_lowercase(), method.name());
+            group.bench_function(id, |b| {
+                b.iter(|| {
+                    let res = run(black_box(&ctrl), &sc, &plant, &models, 0, false);
+                    assert!(res.success);
+                    res.metrics
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// Whole runs of paper_main (30,000 steps) through `simulate`: prepare (the 30,001 models along
+/// the reference for `reference`) and run, with and without recording the trajectory.
+fn paper_main_run(c: &mut Criterion) {
+    let sc = paper_main(300.0);
+    let mut group = c.benchmark_group("paper_main_run");
+    group.sample_size(20).measurement_time(Duration::from_secs(8));
+    for model in [ModelMode::Fixed, ModelMode::Reference] {
+        for method in LAWS {
+            let ctrl = controller(method, model);
+            for record in [false, true] {
+                let name = format!("{}{}", format!("{model:?}").to_lowercase(), if record { "+record" } else { "" });
+                group.bench_function(BenchmarkId::new(name, method.name()), |b| {
+                    b.iter(|| {
+                        let res = simulate(black_box(&ctrl), &sc, 0, record).expect("simulate");
+                        assert!(res.success);
+                        res
+                    })
+                });
+            }
+        }
+        // The models along the reference alone (what `reference` adds to a run).
+        if model == ModelMode::Reference {
+            let ctrl = controller(Method::Ditsmpc, model);
+            group.bench_function("prepare_reference_models/ditsmpc", |b| b.iter(|| prepare(black_box(&ctrl), &sc).expect("prepare")));
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, controller_step, closed_loop_step, paper_main_run);
+criterion_main!(benches);

@@ -52,6 +52,21 @@ pub struct Diagnostics {
     pub k_g_norm: f64,
 }
 
+/// The model a step uses: one the controller already holds, or a new one (kept in the memory
+/// for `fixed` without `q0` and for `measured`; used once for `reference`).
+enum Selected<'a, const N: usize> {
+    Held(&'a PreparedModel<N>),
+    New { model: PreparedModel<N>, keep: bool },
+}
+
+/// The memory's values after a step, computed before any of them is stored (so that an error
+/// leaves the memory unchanged).
+struct Next<const N: usize> {
+    f: SVector<f64, N>,
+    estimator: DelayEstimator<N>,
+    tau: SVector<f64, N>,
+}
+
 /// One of the three laws for an `N`-joint plant `P`, with the delay estimator `E` (eq. 15).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Controller<P, const N: usize, E = DelayEstimator<N>> {
@@ -164,26 +179,26 @@ where
         PreparedModel::at_equilibrium(&self.plant, q, &self.config, self.horizon.as_ref())
     }
 
-    /// Picks (and if needed computes) the model for this step without touching the memory.
-    /// Returns the model and whether it is new for the memory.
-    fn select_model(&self, s: &State<N>, r: &State<N>) -> Result<(PreparedModel<N>, bool)> {
+    /// Picks (and if needed computes) the model for this step without touching the memory:
+    /// the one already held (fixed, or kept in the memory) by reference, else a new one.
+    fn select_model(&self, s: &State<N>, r: &State<N>) -> Result<Selected<'_, N>> {
         match self.config.model {
-            ModelMode::Fixed => match (self.fixed, self.memory.model) {
-                (Some(m), _) | (None, Some(m)) => Ok((m, false)),
-                (None, None) => Ok((self.reference_model(&r.q)?, true)),
+            ModelMode::Fixed => match self.fixed.as_ref().or(self.memory.model.as_ref()) {
+                Some(m) => Ok(Selected::Held(m)),
+                None => Ok(Selected::New { model: self.reference_model(&r.q)?, keep: true }),
             },
-            ModelMode::Reference => Ok((self.reference_model(&r.q)?, false)),
+            ModelMode::Reference => Ok(Selected::New { model: self.reference_model(&r.q)?, keep: false }),
             ModelMode::Measured => {
                 let due = self.memory.steps.is_multiple_of(self.config.relinearize_every as u64);
-                match self.memory.model {
-                    Some(m) if !due => Ok((m, false)),
+                match &self.memory.model {
+                    Some(m) if !due => Ok(Selected::Held(m)),
                     _ => {
                         let tau = match (self.config.measured_torque, self.memory.last_tau) {
                             (LinearizationTorque::Previous, Some(t)) => t,
                             _ => self.plant.gravity(&s.q),
                         };
-                        let m = PreparedModel::at_point(&self.plant, s, &tau, &self.config, self.horizon.as_ref())?;
-                        Ok((m, true))
+                        let model = PreparedModel::at_point(&self.plant, s, &tau, &self.config, self.horizon.as_ref())?;
+                        Ok(Selected::New { model, keep: true })
                     }
                 }
             }
@@ -198,10 +213,21 @@ where
                 return Err(Error::parameter(name, "must contain only finite values (no NaN or infinity)"));
             }
         }
-        let (model, new) = self.select_model(s, r)?;
-        let out = self.step_with_model(s, r, r_next, &model)?;
-        if new {
-            self.memory.model = Some(model);
+        // The model is borrowed, not copied: `advance` only reads `self`, then the memory is
+        // updated once the borrow has ended.
+        let selected = self.select_model(s, r)?;
+        let model = match &selected {
+            Selected::Held(m) => *m,
+            Selected::New { model, .. } => model,
+        };
+        let (out, next) = self.advance(s, r, r_next, model)?;
+        let kept = match selected {
+            Selected::New { model, keep: true } => Some(model),
+            _ => None,
+        };
+        self.commit(next);
+        if kept.is_some() {
+            self.memory.model = kept;
         }
         Ok(out)
     }
@@ -216,6 +242,15 @@ where
         r_next: &State<N>,
         model: &PreparedModel<N>,
     ) -> Result<StepOutput<N>> {
+        let (out, next) = self.advance(s, r, r_next, model)?;
+        self.commit(next);
+        Ok(out)
+    }
+
+    /// The law's step on `model`, reading the memory without changing it: the output and the
+    /// memory's next values.
+    #[inline]
+    fn advance(&self, s: &State<N>, r: &State<N>, r_next: &State<N>, model: &PreparedModel<N>) -> Result<(StepOutput<N>, Next<N>)> {
         let c = &self.config;
         let surface = SurfaceParams { lambda1: c.lambda1, lambda2: c.lambda2, alpha: c.alpha, integral_scale: c.integral_scale };
         let mem = &self.memory;
@@ -243,12 +278,17 @@ where
             }
         }
         estimator.record_prediction(m.predict(&s.q, &s.dq, &tau));
+        Ok((StepOutput { tau, h, e }, Next { f, estimator, tau }))
+    }
+
+    /// Moves the memory one step on.
+    #[inline]
+    fn commit(&mut self, next: Next<N>) {
         let mem = &mut self.memory;
-        mem.f_prev = f;
-        mem.estimator = estimator;
+        mem.f_prev = next.f;
+        mem.estimator = next.estimator;
         mem.steps += 1;
-        mem.last_tau = Some(tau);
-        Ok(StepOutput { tau, h, e })
+        mem.last_tau = Some(next.tau);
     }
 
     /// Diagnostics of the model in use: the fixed model, else the last one the memory holds,

@@ -18,11 +18,13 @@ pub struct Sinusoid {
 }
 
 impl Sinusoid {
-    fn value(&self, t: f64) -> f64 {
-        self.amplitude * (self.omega * t + self.phase).sin()
-    }
-    fn derivative(&self, t: f64) -> f64 {
-        self.amplitude * self.omega * (self.omega * t + self.phase).cos()
+    /// `(amplitude sin(omega t + phase), amplitude omega cos(omega t + phase))`: value and
+    /// derivative from one argument, so that the compiler can make one `sincos` call of them
+    /// (bit-identical to separate `sin` and `cos` calls).
+    #[inline]
+    fn value_and_derivative(&self, t: f64) -> (f64, f64) {
+        let (sin, cos) = (self.omega * t + self.phase).sin_cos();
+        (self.amplitude * sin, self.amplitude * self.omega * cos)
     }
 }
 
@@ -185,10 +187,21 @@ impl Scenario {
     pub fn reference_at<const N: usize>(&self, k: usize) -> State<N> {
         let t = k as f64 * self.ts;
         match &self.reference {
-            Reference::Sinusoids { offset, terms } => State::new(
-                SVector::from_fn(|i, _| offset.get(i).copied().unwrap_or(0.0) + terms[i].iter().map(|s| s.value(t)).sum::<f64>()),
-                SVector::from_fn(|i, _| terms[i].iter().map(|s| s.derivative(t)).sum::<f64>()),
-            ),
+            Reference::Sinusoids { offset, terms } => {
+                let mut r = State::new(SVector::zeros(), SVector::zeros());
+                for (i, joint) in terms.iter().take(N).enumerate() {
+                    // Sums in term order from -0.0, as `Iterator::sum` adds: the same bits.
+                    let (mut q, mut dq) = (-0.0, -0.0);
+                    for s in joint {
+                        let (v, d) = s.value_and_derivative(t);
+                        q += v;
+                        dq += d;
+                    }
+                    r.q[i] = offset.get(i).copied().unwrap_or(0.0) + q;
+                    r.dq[i] = dq;
+                }
+                r
+            }
             Reference::Sampled { q, dq } => {
                 State::new(SVector::from_column_slice(&q[k]), SVector::from_column_slice(&dq[k]))
             }

@@ -63,6 +63,7 @@ impl Arm2 {
     }
 
     /// Solves `M x = rhs` for the 2x2 mass matrix (Cramer's rule: a solve, not a stored inverse).
+    #[inline]
     fn solve_mass(&self, q2: f64, rhs: &Vector2<f64>) -> Vector2<f64> {
         let c2 = q2.cos();
         let m11 = self.v + self.q01 + 2.0 * self.q02 * c2;
@@ -76,6 +77,7 @@ impl Arm2 {
     }
 
     /// `M^-1 X` column by column.
+    #[inline]
     fn solve_mass_matrix(&self, q2: f64, x: &Matrix2<f64>) -> Matrix2<f64> {
         let c0 = self.solve_mass(q2, &x.column(0).into_owned());
         let c1 = self.solve_mass(q2, &x.column(1).into_owned());
@@ -84,17 +86,20 @@ impl Arm2 {
 }
 
 impl Plant<2> for Arm2 {
+    #[inline]
     fn mass_matrix(&self, q: &Vector2<f64>) -> Matrix2<f64> {
         let c2 = q[1].cos();
         let m12 = self.q01 + self.q02 * c2;
         Matrix2::new(self.v + self.q01 + 2.0 * self.q02 * c2, m12, m12, self.q01)
     }
 
+    #[inline]
     fn coriolis(&self, q: &Vector2<f64>, dq: &Vector2<f64>) -> Matrix2<f64> {
         let bs = self.q02 * q[1].sin();
         Matrix2::new(-bs * dq[1], -bs * (dq[0] + dq[1]), bs * dq[0], 0.0)
     }
 
+    #[inline]
     fn gravity(&self, q: &Vector2<f64>) -> Vector2<f64> {
         let c12 = (q[0] + q[1]).cos();
         Vector2::new(
@@ -107,6 +112,7 @@ impl Plant<2> for Arm2 {
         self.g1 * self.g * q[0].sin() + self.g2 * self.g * (q[0] + q[1]).sin()
     }
 
+    #[inline]
     fn acceleration(&self, s: &State<2>, tau: &Vector2<f64>) -> Vector2<f64> {
         let rhs = tau - self.coriolis(&s.q, &s.dq) * s.dq - self.gravity(&s.q);
         self.solve_mass(s.q[1], &rhs)

@@ -1,0 +1,185 @@
+//! No heap allocation inside the per-step loop.
+//!
+//! A counting global allocator counts the allocations made by the current thread (a thread-local
+//! counter, so that the test harness and the other tests running in parallel do not disturb it).
+//! `Controller::step` must not allocate at all, with a fixed model, a model along the reference
+//! and a model re-linearized at the measured state. The closed loop `run` allocates a fixed
+//! number of times per run (it clones the controller, builds the result's message, and reserves
+//! the trajectory when recording), never per step: its count is the same for runs of 100, 500
+//! and 2,000 steps.
+//!
+//! `unsafe` appears only where the `GlobalAlloc` trait requires it; every call is forwarded
+//! unchanged to the system allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use ditsmpc::config::{ControllerConfig, Method, ModelMode};
+use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
+use ditsmpc::simulate::{prepare, run};
+use ditsmpc::{Arm2, Controller, State};
+use nalgebra::Vector2;
+
+struct Counting;
+
+thread_local! {
+    // `const` initialisation: reading it never allocates (no lazy initialiser, no destructor).
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the counter may be gone while the thread is being torn down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every method forwards its arguments unchanged to `System`, which upholds the
+// `GlobalAlloc` contract; the counter is a thread-local `Cell` that never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same layout as given to us, forwarded to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: as `alloc`.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: `ptr` was allocated by `System` with `layout` (all allocations go through us).
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as `realloc`.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by this thread while running `f`.
+fn allocations<T>(f: impl FnOnce() -> T) -> (u64, T) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let out = f();
+    (ALLOCATIONS.with(Cell::get) - before, out)
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let (n, v) = allocations(|| std::hint::black_box(vec![1.0f64; 16]));
+    assert_eq!(n, 1);
+    drop(v);
+    let (n, _) = allocations(|| std::hint::black_box(format!("{}", 12345)));
+    assert!(n >= 1);
+}
+
+const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
+
+/// paper_main (sin/cos reference, torque noise), `duration` s long; `extras` adds sensor noise
+/// and deterministic disturbances so that every per-step branch of `run` is taken.
+fn scenario(duration: f64, extras: bool) -> Scenario {
+    let terms = vec![
+        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
+        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+    ];
+    let reference = serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).expect("reference");
+    let extra = if extras {
+        r#", "sensor_noise_q": 1e-5, "sensor_noise_dq": 1e-4, "constant_disturbance": [0.1, -0.1],
+            "sinusoidal_disturbances": [{"joint": 0, "amplitude": 0.2, "omega": 1.0}, {"joint": 1, "amplitude": 0.1, "omega": 2.0, "phase": 0.5}]"#
+    } else {
+        ""
+    };
+    Scenario::from_json(&format!(
+        r#"{{"reference": {reference}, "duration": {duration}, "torque_noise_sigma": 0.1, "settling_time": 5.0{extra}}}"#
+    ))
+    .expect("scenario")
+}
+
+fn controller(method: Method, model: ModelMode) -> Controller<Arm2, 2> {
+    let q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
+    Controller::new(Arm2::default(), ControllerConfig { model, q0, ..ControllerConfig::stable(method) }).expect("controller")
+}
+
+/// `(s, r, r_next)` near the reference: the reference itself plus a small, varying offset.
+fn inputs(sc: &Scenario, k: usize) -> (State<2>, State<2>, State<2>) {
+    let r = sc.reference_at::<2>(k);
+    let wobble = 1e-3 * (k as f64 * 0.37).sin();
+    let s = State::new(r.q + Vector2::new(wobble, -wobble), r.dq + Vector2::new(-wobble, 2.0 * wobble));
+    (s, r, sc.reference_at::<2>(k + 1))
+}
+
+#[test]
+fn controller_step_does_not_allocate() {
+    let sc = scenario(10.0, false);
+    let steps = 500;
+    // Inputs are prepared outside the counted region.
+    let data: Vec<_> = (0..steps).map(|k| inputs(&sc, k)).collect();
+    for model in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
+        for method in LAWS {
+            let mut ctrl = controller(method, model);
+            // Also without `q0`: the fixed model is then made at the first step.
+            let mut lazy = Controller::new(Arm2::default(), ControllerConfig { model, ..ControllerConfig::stable(method) }).expect("controller");
+            let (n, ()) = allocations(|| {
+                for (s, r, rn) in &data {
+                    ctrl.step(s, r, rn).expect("step");
+                    lazy.step(s, r, rn).expect("step");
+                }
+            });
+            assert_eq!(n, 0, "{method:?}, model {model:?}: {n} allocations in {steps} steps");
+            assert_eq!(ctrl.memory().steps, steps as u64);
+        }
+    }
+}
+
+#[test]
+fn measured_model_every_k_steps_does_not_allocate() {
+    let sc = scenario(10.0, false);
+    let data: Vec<_> = (0..300).map(|k| inputs(&sc, k)).collect();
+    for method in LAWS {
+        let config = ControllerConfig { model: ModelMode::Measured, relinearize_every: 7, ..ControllerConfig::stable(method) };
+        let mut ctrl = Controller::new(Arm2::default(), config).expect("controller");
+        let (n, ()) = allocations(|| {
+            for (s, r, rn) in &data {
+                ctrl.step(s, r, rn).expect("step");
+            }
+        });
+        assert_eq!(n, 0, "{method:?}: {n} allocations");
+    }
+}
+
+/// Allocations of one `run` (models prepared beforehand, as `simulate` and `monte_carlo` do).
+fn run_allocations(ctrl: &Controller<Arm2, 2>, sc: &Scenario, record: bool) -> u64 {
+    let (plant, models) = prepare(ctrl, sc).expect("prepare");
+    let (n, res) = allocations(|| run(ctrl, sc, &plant, &models, 7, record));
+    assert!(res.success, "{}", res.message);
+    assert_eq!(res.metrics.steps, sc.n_steps());
+    n
+}
+
+#[test]
+fn closed_loop_allocates_per_run_not_per_step() {
+    for extras in [false, true] {
+        for model in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
+            for method in LAWS {
+                let ctrl = controller(method, model);
+                for record in [false, true] {
+                    // 100, 500 and 2,000 steps.
+                    let counts: Vec<u64> = [1.0, 5.0, 20.0].iter().map(|&d| run_allocations(&ctrl, &scenario(d, extras), record)).collect();
+                    assert!(
+                        counts.iter().all(|&c| c == counts[0]),
+                        "{method:?}, model {model:?}, record {record}, extras {extras}: allocations per run {counts:?} grow with the steps"
+                    );
+                    if !record {
+                        // The controller clone (horizon Vecs) and the message: a handful.
+                        assert!(counts[0] <= 8, "{method:?}, model {model:?}: {} allocations per run", counts[0]);
+                    }
+                }
+            }
+        }
+    }
+}
