@@ -134,6 +134,11 @@ impl Default for ControllerConfig {
     }
 }
 
+/// Largest prediction horizon `N` accepted. The horizon's eigendecomposition costs `O(N^3)`:
+/// 0.6 s at `N = 1000`, about 10 minutes at `N = 10000`, so larger values are refused instead of
+/// hanging the caller.
+pub const MAX_HORIZON: usize = 1000;
+
 /// Lead `kappa` (s) of the stable preset, chosen by the sweep in docs/REPRODUCTION.md.
 pub const STABLE_KAPPA: f64 = 0.02;
 
@@ -168,8 +173,8 @@ impl ControllerConfig {
         check_non_negative("beta", self.beta)?;
         check_positive("Ts", self.ts)?;
         check_non_negative("Y", self.y_weight)?;
-        if self.horizon < 1 || self.horizon > 10_000 {
-            return Err(Error::parameter("N", format!("must lie in [1, 10000], got {}", self.horizon)));
+        if self.horizon < 1 || self.horizon > MAX_HORIZON {
+            return Err(Error::parameter("N", format!("must lie in [1, {MAX_HORIZON}], got {}", self.horizon)));
         }
         if self.relinearize_every < 1 {
             return Err(Error::parameter("relinearize_every", "must be >= 1"));

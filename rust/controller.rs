@@ -88,6 +88,17 @@ fn infinite<const N: usize>() -> SVector<f64, N> {
     SVector::repeat(f64::INFINITY)
 }
 
+/// A discretisation error (named after its internal matrix, `Al`) renamed after the argument
+/// whose point gave no usable linear model. Model errors (`CB`) keep their name.
+fn locate(err: Error, name: &str) -> Error {
+    match err {
+        Error::Parameter { name: inner, message } => {
+            Error::parameter(name, format!("no usable linear model at this point ({inner}: {message})"))
+        }
+        other => other,
+    }
+}
+
 fn vector_or<const N: usize>(v: &Option<Vec<f64>>, default: f64) -> SVector<f64, N> {
     v.as_ref().map_or(SVector::repeat(default), |v| SVector::from_column_slice(v))
 }
@@ -102,7 +113,10 @@ where
         let horizon = Self::make_horizon(&config);
         let fixed = match (&config.model, &config.q0) {
             (ModelMode::Fixed, Some(q0)) => {
-                Some(PreparedModel::at_equilibrium(&plant, &SVector::from_column_slice(q0), &config, horizon.as_ref())?)
+                Some(
+                    PreparedModel::at_equilibrium(&plant, &SVector::from_column_slice(q0), &config, horizon.as_ref())
+                        .map_err(|e| locate(e, "q0"))?,
+                )
             }
             _ => None,
         };
@@ -159,10 +173,19 @@ where
         &self.memory
     }
 
-    /// Rebuilds what serde skips (the horizon, the torque limit) after deserialisation.
-    pub fn restore(&mut self) {
+    /// Checks a deserialised controller (its configuration and the user's model, which the
+    /// text may have altered) and rebuilds what serde skips (the horizon, the torque limit).
+    pub fn restore(&mut self) -> Result<()> {
+        self.config.validate(N)?;
+        if let Some((a, b)) = &self.user_ab {
+            check_len("A", a, 4 * N * N)?;
+            check_len("B", b, 2 * N * N)?;
+            check_finite("A", a)?;
+            check_finite("B", b)?;
+        }
         self.horizon = Self::make_horizon(&self.config);
         self.tau_max = vector_or(&self.config.tau_max, f64::INFINITY);
+        Ok(())
     }
 
     /// Clears the memory: back to the state right after construction.
@@ -205,6 +228,12 @@ where
         }
     }
 
+    /// Names the argument whose point gave no usable linear model: the reference position
+    /// (`fixed` at its first step, `reference`) or the measured state (`measured`).
+    fn locate(&self, err: Error) -> Error {
+        locate(err, if self.config.model == ModelMode::Measured { "s" } else { "r" })
+    }
+
     /// One control step: measured state `s(t)`, reference samples `r(t)` and `r(t+1)`
     /// (`[q_r, q_r']`). On error the memory is unchanged.
     pub fn step(&mut self, s: &State<N>, r: &State<N>, r_next: &State<N>) -> Result<StepOutput<N>> {
@@ -215,7 +244,7 @@ where
         }
         // The model is borrowed, not copied: `advance` only reads `self`, then the memory is
         // updated once the borrow has ended.
-        let selected = self.select_model(s, r)?;
+        let selected = self.select_model(s, r).map_err(|e| self.locate(e))?;
         let model = match &selected {
             Selected::Held(m) => *m,
             Selected::New { model, .. } => model,
@@ -277,7 +306,11 @@ where
                 f[i] = mem.f_prev[i];
             }
         }
-        estimator.record_prediction(m.predict(&s.q, &s.dq, &tau));
+        let predicted = m.predict(&s.q, &s.dq, &tau);
+        if !(f.iter().all(|v| v.is_finite()) && predicted.iter().all(|v| v.is_finite())) {
+            return Err(Error::parameter("s", "the controller's integral or prediction would overflow at this state"));
+        }
+        estimator.record_prediction(predicted);
         Ok((StepOutput { tau, h, e }, Next { f, estimator, tau }))
     }
 
@@ -304,8 +337,8 @@ where
             };
             let st = State::new(q, SVector::zeros());
             let jac = self.plant.accel_jacobians(&st, &self.plant.gravity(&q));
-            let (a, b) = Joints::<N>::discrete_ab(&jac, self.config.ts)?;
-            (self.reference_model(&q)?, a, b)
+            let (a, b) = Joints::<N>::discrete_ab(&jac, self.config.ts).map_err(|e| locate(e, "q"))?;
+            (self.reference_model(&q).map_err(|e| locate(e, "q"))?, a, b)
         };
         let a = DMatrix::from_column_slice(s, s, &a);
         let b = DMatrix::from_column_slice(s, N, &b);
@@ -323,11 +356,22 @@ where
         let az = &a - &b * cb_inv * &cmat * &a;
         let w_pinv = w.transpose() / (1.0 + k * k);
         let z = w_pinv * az * &w;
+        // A bounded Schur iteration (nalgebra's `complex_eigenvalues` iterates without limit).
+        let zero_dynamics: Vec<Complex<f64>> = if z.iter().all(|v| v.is_finite()) {
+            nalgebra::linalg::Schur::try_new(z, f64::EPSILON, 10_000)
+                .map(|schur| schur.complex_eigenvalues().iter().copied().collect())
+                .unwrap_or_default()
+        } else {
+            Vec::new()
+        };
+        if zero_dynamics.len() != N || !zero_dynamics.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+            return Err(Error::model("A", "the zero dynamics are not finite: the model's entries overflow"));
+        }
         let row_major = |m: &SMatrix<f64, N, N>| m.transpose().as_slice().to_vec();
         Ok(Diagnostics {
             cb: row_major(&model.output.cb),
             condition: model.condition,
-            zero_dynamics: z.complex_eigenvalues().iter().copied().collect(),
+            zero_dynamics,
             k_h: row_major(&model.gains.k_h),
             k_g: row_major(&model.gains.k_g),
             k_h_norm: model.gains.k_h.norm(),

@@ -14,6 +14,10 @@ use crate::plant::Plant;
 use crate::scenario::Scenario;
 use crate::simulate::{prepare, run, Trajectory};
 
+/// Largest thread count accepted: rows do not depend on it, and asking the system for
+/// millions of threads would only exhaust it.
+pub const MAX_THREADS: usize = 1024;
+
 /// The summary of one seed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeedResult {
@@ -48,8 +52,8 @@ pub fn monte_carlo<P: Plant<N>, const N: usize>(
 where
     Joints<N>: Discretize<N>,
 {
-    if n_threads == Some(0) {
-        return Err(Error::parameter("n_threads", "must be >= 1"));
+    if n_threads.is_some_and(|n| !(1..=MAX_THREADS).contains(&n)) {
+        return Err(Error::parameter("n_threads", format!("must lie in [1, {MAX_THREADS}], got {n_threads:?}")));
     }
     let (plant, models) = prepare(controller, scenario)?;
     let one = |&seed: &u64| -> Option<SeedResult> {

@@ -69,7 +69,10 @@ impl PredictiveHorizon {
                 m[(i, i)] += self.y_weight;
             }
             let Some(chol) = m.cholesky() else {
-                return Err(Error::model("CB", "Phi^T Phi + Y I is singular (CB singular and Y = 0)"));
+                return Err(Error::model(
+                    "CB",
+                    "Phi^T Phi + Y I is not positive definite (C B singular with Y = 0, or C B too large or small)",
+                ));
             };
             let solved = chol.solve(&pt);
             k_h += solved * a;

@@ -62,6 +62,23 @@ fn default_bound() -> f64 {
     1e4
 }
 
+/// Largest number of steps in one run (27.8 h at `Ts = 0.01` s). A recorded run keeps 96 bytes
+/// per step and `model = "reference"` one prepared model (200 bytes) per step, so this bounds
+/// a run to about 3 GB and tens of seconds; longer scenarios are refused, not started.
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// Largest magnitude of a scenario's amplitudes, noise levels and divergence bound. With it
+/// every sample, error and squared error of a run stays finite (`1e100^2 = 1e200`).
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
+fn check_magnitude(name: &str, value: f64) -> Result<()> {
+    if value.abs() <= MAX_MAGNITUDE {
+        Ok(())
+    } else {
+        Err(Error::parameter(name, format!("magnitude {value:e} exceeds {MAX_MAGNITUDE:e}")))
+    }
+}
+
 /// One closed-loop experiment. Units: s, rad, N m.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -122,8 +139,15 @@ impl Scenario {
     pub fn validate(&self, n: usize) -> Result<()> {
         check_positive("Ts", self.ts)?;
         check_positive("duration", self.duration)?;
-        if self.duration / self.ts > 1e9 {
-            return Err(Error::parameter("duration", "more than 1e9 steps"));
+        let steps = self.duration / self.ts;
+        if steps.is_nan() || steps > MAX_STEPS as f64 {
+            return Err(Error::parameter(
+                "duration",
+                format!("duration / Ts = {steps:.3e} steps exceeds the limit of {MAX_STEPS} steps per run"),
+            ));
+        }
+        if self.n_steps() == 0 {
+            return Err(Error::parameter("duration", format!("duration / Ts = {steps:.3e} rounds to 0 steps; need at least 1")));
         }
         for (name, v) in [
             ("torque_noise_sigma", self.torque_noise_sigma),
@@ -133,7 +157,24 @@ impl Scenario {
         ] {
             check_non_negative(name, v)?;
         }
+        for (name, v) in [
+            ("torque_noise_sigma", self.torque_noise_sigma),
+            ("sensor_noise_q", self.sensor_noise_q),
+            ("sensor_noise_dq", self.sensor_noise_dq),
+        ] {
+            check_magnitude(name, v)?;
+        }
         check_positive("divergence_bound", self.divergence_bound)?;
+        check_magnitude("divergence_bound", self.divergence_bound)?;
+        // The largest time a sample is taken at (r(t+1) of the last step), for phase arguments.
+        let t_end = (self.n_steps() + 1) as f64 * self.ts;
+        let argument = |name: &str, omega: f64, phase: f64| -> Result<()> {
+            if (omega.abs() * t_end + phase.abs()).is_finite() {
+                Ok(())
+            } else {
+                Err(Error::parameter(name, format!("omega t + phase overflows before t = {t_end} (omega = {omega}, phase = {phase})")))
+            }
+        };
         for (name, factor) in &self.plant_scale {
             check_positive(&format!("plant_scale[{name}]"), *factor)?;
         }
@@ -143,16 +184,26 @@ impl Scenario {
         if let Some(s) = &self.initial_state {
             check_len("initial_state", s, 2 * n)?;
             check_finite("initial_state", s)?;
+            if let Some(x) = s.iter().find(|x| x.abs() > self.divergence_bound) {
+                return Err(Error::parameter("initial_state", format!("{x} lies outside divergence_bound = {}", self.divergence_bound)));
+            }
         }
+        let mut disturbance = vec![0.0; n];
         if let Some(d) = &self.constant_disturbance {
             check_len("constant_disturbance", d, n)?;
             check_finite("constant_disturbance", d)?;
+            disturbance.iter_mut().zip(d).for_each(|(sum, x)| *sum += x.abs());
         }
         for d in &self.sinusoidal_disturbances {
             if d.joint >= n {
                 return Err(Error::parameter("sinusoidal_disturbances", format!("joint {} out of range 0..{n}", d.joint)));
             }
             check_finite("sinusoidal_disturbances", &[d.amplitude, d.omega, d.phase])?;
+            argument("sinusoidal_disturbances", d.omega, d.phase)?;
+            disturbance[d.joint] += d.amplitude.abs();
+        }
+        for sum in disturbance {
+            check_magnitude("constant_disturbance + sinusoidal_disturbances (sum of |amplitudes|)", sum)?;
         }
         match &self.reference {
             Reference::Sinusoids { offset, terms } => {
@@ -163,8 +214,16 @@ impl Scenario {
                     check_len("reference.offset", offset, n)?;
                     check_finite("reference.offset", offset)?;
                 }
-                for s in terms.iter().flatten() {
-                    check_finite("reference.terms", &[s.amplitude, s.omega, s.phase])?;
+                for (i, joint) in terms.iter().enumerate() {
+                    let (mut size, mut rate) = (offset.get(i).map_or(0.0, |o| o.abs()), 0.0);
+                    for s in joint {
+                        check_finite("reference.terms", &[s.amplitude, s.omega, s.phase])?;
+                        argument("reference.terms", s.omega, s.phase)?;
+                        size += s.amplitude.abs();
+                        rate += (s.amplitude * s.omega).abs();
+                    }
+                    check_magnitude("reference.terms (|offset| + sum of |amplitude|)", size)?;
+                    check_magnitude("reference.terms (sum of |amplitude omega|)", rate)?;
                 }
             }
             Reference::Sampled { q, dq } => {
@@ -176,6 +235,7 @@ impl Scenario {
                     for row in rows {
                         check_len(name, row, n)?;
                         check_finite(name, row)?;
+                        row.iter().try_for_each(|x| check_magnitude(name, *x))?;
                     }
                 }
             }

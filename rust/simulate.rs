@@ -72,7 +72,16 @@ where
         ModelMode::Reference => {
             let n = scenario.n_steps();
             let models = (0..n)
-                .map(|k| controller.reference_model(&scenario.reference_at::<N>(k).q))
+                .map(|k| {
+                    controller.reference_model(&scenario.reference_at::<N>(k).q).map_err(|e| match e {
+                        Error::Parameter { name, message } => Error::parameter(
+                            "reference",
+                            format!("no usable linear model at step {k} ({name}: {message})"),
+                        ),
+                        Error::Model { name, message } => Error::model(name, format!("at reference step {k}: {message}")),
+                        other => other,
+                    })
+                })
                 .collect::<Result<Vec<_>>>()?;
             Some(Arc::new(models))
         }

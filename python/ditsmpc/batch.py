@@ -9,6 +9,7 @@ whatever the thread count, and whether it ran here or on an executor (e.g. a Das
 from __future__ import annotations
 
 import itertools
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
@@ -16,9 +17,16 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from ditsmpc import _core
+from ditsmpc import _validate as check
 from ditsmpc.scenario import Scenario
 
 METRICS = ("mse", "iafv", "max_abs_error", "rms_torque", "chattering")
+
+#: Largest number of seeds in one call (a larger study is several calls, or a sweep).
+MAX_SEEDS = 10_000_000
+
+#: Largest number of recorded steps (seeds x steps) of ``monte_carlo(..., trajectories=True)``.
+MAX_RECORDED_STEPS = 20_000_000
 Seeds = Union[int, Sequence[int], np.ndarray]
 
 
@@ -67,14 +75,26 @@ class MonteCarloResult:
 
 def _seed_list(seeds: Seeds) -> List[int]:
     if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
-        if seeds < 0:
-            raise _core.ParameterError(f"seeds: a count must be >= 0, got {seeds}")
+        if not 0 <= seeds <= MAX_SEEDS:
+            raise _core.ParameterError(f"seeds: a count must lie in [0, {MAX_SEEDS}], got {seeds}")
         return list(range(int(seeds)))
-    try:
-        out = [int(s) for s in np.asarray(seeds).ravel()]
-        ok = all(float(s) == float(t) for s, t in zip(out, np.asarray(seeds).ravel()))
-    except (TypeError, ValueError, OverflowError):
-        ok = False
+    if isinstance(seeds, np.ndarray):
+        if seeds.dtype.kind not in "iu":
+            raise _core.ParameterError(f"seeds: expected an array of integers, got dtype {seeds.dtype}")
+        items = seeds.ravel().tolist()
+    else:
+        try:
+            size = len(seeds) if hasattr(seeds, "__len__") else 0
+        except OverflowError:  # len(range(10**30))
+            size = MAX_SEEDS + 1
+        if size > MAX_SEEDS:
+            raise _core.ParameterError(f"seeds: at most {MAX_SEEDS} seeds per call")
+        items = check.not_text_sequence("seeds", seeds)
+    if len(items) > MAX_SEEDS:
+        raise _core.ParameterError(f"seeds: at most {MAX_SEEDS} seeds per call, got {len(items)}")
+    # Python ints are exact at any size (NumPy would turn [0, 2**63] into floats).
+    ok = all(isinstance(s, (int, np.integer)) and not isinstance(s, (bool, np.bool_)) for s in items)
+    out = [int(s) for s in items] if ok else []
     if not ok or any(s < 0 or s >= 2**64 for s in out):
         raise _core.ParameterError("seeds: expected a count or a sequence of integers in [0, 2**64)")
     return out
@@ -87,10 +107,11 @@ def _run_chunk(controller: _core.Controller, scenario_json: str, seeds: List[int
 
 def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
     parts = list(parts)
-    keys = ("seed", *METRICS, "steps", "success", "failed_step")
+    # Fixed dtypes, so that an empty batch (no seeds) has a boolean `success` like any other.
+    dtypes = {"seed": np.uint64, **{m: np.float64 for m in METRICS}, "steps": np.int64, "success": bool, "failed_step": np.int64}
     if not parts:
-        return {k: np.array([]) for k in keys}
-    merged: Dict[str, Any] = {k: np.concatenate([np.asarray(p[k]) for p in parts]) for k in keys}
+        return {k: np.array([], dtype=t) for k, t in dtypes.items()}
+    merged: Dict[str, Any] = {k: np.concatenate([np.asarray(p[k], dtype=t) for p in parts]) for k, t in dtypes.items()}
     if all("trajectories" in p for p in parts):
         merged["trajectories"] = [t for p in parts for t in p["trajectories"]]
     return merged
@@ -114,11 +135,22 @@ def monte_carlo(
     reported in ``success`` and ``failed_step``; they never fail the batch. Memory grows with
     the number of seeds only; ``trajectories=True`` also keeps every seed's time series (as
     ``SimulationResult`` objects, equal to ``simulate``'s), which grows with seeds x steps."""
-    if not isinstance(scenario, Scenario):
-        raise _core.ParameterError(f"scenario: expected a ditsmpc.Scenario, got {type(scenario).__name__}")
-    if n_threads is not None and (not isinstance(n_threads, (int, np.integer)) or n_threads < 1):
-        raise _core.ParameterError(f"n_threads: expected an integer >= 1 or None, got {n_threads!r}")
+    _check_inputs(controller, scenario)
+    if n_threads is not None:
+        n_threads = check.integer("n_threads", n_threads, 1, MAX_THREADS)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise _core.ParameterError(f"executor: expected a concurrent.futures.Executor or None, got {type(executor).__name__}")
+    if not callable(getattr(progress, "update", None)):
+        progress = check.boolean("progress", progress)
+    if chunk_size is not None:
+        chunk_size = check.integer("chunk_size", chunk_size, 1)
+    trajectories = check.boolean("trajectories", trajectories)
     seed_list = _seed_list(seeds)
+    if trajectories and len(seed_list) * scenario.n_steps > MAX_RECORDED_STEPS:
+        raise _core.ParameterError(
+            f"trajectories: seeds x steps = {len(seed_list) * scenario.n_steps} exceeds {MAX_RECORDED_STEPS} "
+            "(96 bytes each); record fewer seeds or a shorter scenario"
+        )
     text = scenario.to_json()
     own_bar = not hasattr(progress, "update")
     bar = _progress_bar(len(seed_list), progress, f"{controller.method} on {scenario.name or 'scenario'}") if own_bar else progress
@@ -158,6 +190,17 @@ def monte_carlo(
     return result
 
 
+#: Largest thread count (the core's limit; rows do not depend on it).
+MAX_THREADS = 1024
+
+
+def _check_inputs(controller: Any, scenario: Any) -> None:
+    if not isinstance(controller, _core.Controller):
+        raise _core.ParameterError(f"controller: expected a ditsmpc.Controller, got {type(controller).__name__}")
+    if not isinstance(scenario, Scenario):
+        raise _core.ParameterError(f"scenario: expected a ditsmpc.Scenario, got {type(scenario).__name__}")
+
+
 def _progress_bar(total: int, enabled: bool, desc: str) -> Any:
     if not enabled:
         return None
@@ -184,23 +227,39 @@ def sweep(
     arm against the controller's model (e.g. ``plant_scale.q01`` = 1.2 for 20 % more inertia).
     Returns one row per configuration with mean, median, 5 and 95 percentiles of each metric
     and the divergence rate: a pandas DataFrame when pandas is installed, else a list of dicts."""
+    _check_inputs(controller, scenario)
+    if not isinstance(grid, Mapping):
+        raise _core.ParameterError(f"grid: expected a mapping of name -> values, got {type(grid).__name__}")
     names = list(grid)
+    known = set(controller.config) | _SCENARIO_FIELDS
+    for name in names:
+        check.string("grid key", name)
+        if name in ("reference", "sources", "plant_scale") or not (name in known or name.startswith("plant_scale.")):
+            raise _core.ParameterError(f"grid: {name!r} is not a controller keyword, a scenario field or plant_scale.NAME")
+    columns = [list(check.not_text_sequence(f"grid[{n}]", grid[n])) for n in names]
+    user_model = json.loads(controller._to_json())["user_ab"]
     rows = []
-    combos = list(itertools.product(*(list(grid[n]) for n in names)))
+    combos = list(itertools.product(*columns))
     for values in combos:
         ctrl_over: Dict[str, Any] = {}
         sc_over: Dict[str, Any] = {}
         scale = dict(scenario.plant_scale)
         for name, value in zip(names, values):
             if name.startswith("plant_scale."):
-                scale[name.split(".", 1)[1]] = float(value)
+                scale[name.split(".", 1)[1]] = check.real(name, value)
             elif name in _SCENARIO_FIELDS:
                 sc_over[name] = value
             else:
                 ctrl_over[name] = value
         cfg = {**controller.config, **ctrl_over}
         method = cfg.pop("method")
-        ctrl = _core.Controller(method, controller.plant, **cfg)
+        if user_model is None:
+            ctrl = _core.Controller(method, controller.plant, **cfg)
+        else:
+            # A controller on the user's own (A, B) keeps that model (column-major in the state).
+            a, b = (np.asarray(m, dtype=float) for m in user_model)
+            cfg.pop("q0", None)
+            ctrl = _core.Controller.from_model(a.reshape(4, 4, order="F"), b.reshape(4, 2, order="F"), method, **cfg)
         sc = scenario.replace(**sc_over, plant_scale=tuple(sorted(scale.items())))
         res = monte_carlo(ctrl, sc, seeds, n_threads=n_threads, executor=executor, progress=progress)
         rows.append({**dict(zip(names, values)), "method": method, **res.summary()})

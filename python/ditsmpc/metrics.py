@@ -13,12 +13,15 @@ from typing import Any, Dict
 import numpy as np
 
 from ditsmpc import _core
+from ditsmpc import _validate as check
 
 
 def metrics(e: Any, tau: Any, Ts: float = 0.01, settling_time: float = 0.0) -> Dict[str, float]:
     """Metrics of an error series ``e`` (rad) and torque series ``tau`` (N m), both (n_steps, n)."""
-    e = np.asarray(e, dtype=float)
-    tau = np.asarray(tau, dtype=float)
+    e = check.array("e", e)
+    tau = check.array("tau", tau)
+    Ts = check.real("Ts", Ts)
+    settling_time = check.real("settling_time", settling_time)
     if e.ndim == 1:
         e = e[:, None]
     if tau.ndim == 1:

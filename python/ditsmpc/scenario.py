@@ -14,6 +14,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from ditsmpc import _core
+from ditsmpc import _validate as check
 
 Term = Tuple[float, float, float]
 
@@ -29,12 +30,18 @@ class Sinusoids:
     offset: Tuple[float, ...] = ()
 
     def __init__(self, terms: Sequence[Sequence[Sequence[float]]], offset: Sequence[float] = ()) -> None:
-        object.__setattr__(self, "terms", tuple(tuple(tuple(float(x) for x in t) for t in joint) for joint in terms))
-        object.__setattr__(self, "offset", tuple(float(x) for x in offset))
-        for joint in self.terms:
-            for t in joint:
+        name = "reference.terms"
+        joints = []
+        for joint in check.not_text_sequence(name, terms):
+            out = []
+            for t in check.not_text_sequence(name, joint):
+                t = tuple(check.real(name, x) for x in check.not_text_sequence(name, t))
                 if len(t) not in (2, 3):
-                    raise _core.ShapeError(f"reference.terms: each term is (amplitude, omega[, phase]), got {t}")
+                    raise _core.ShapeError(f"{name}: each term is (amplitude, omega[, phase]), got {t}")
+                out.append(t)
+            joints.append(tuple(out))
+        object.__setattr__(self, "terms", tuple(joints))
+        object.__setattr__(self, "offset", tuple(check.real("reference.offset", x) for x in check.not_text_sequence("reference.offset", offset)))
 
     def to_dict(self) -> Dict[str, Any]:
         return {
@@ -69,8 +76,8 @@ class Sampled:
     dq: np.ndarray
 
     def __init__(self, q: Any, dq: Any) -> None:
-        object.__setattr__(self, "q", np.array(q, dtype=float))
-        object.__setattr__(self, "dq", np.array(dq, dtype=float))
+        object.__setattr__(self, "q", check.array("reference.q", q).copy())
+        object.__setattr__(self, "dq", check.array("reference.dq", dq).copy())
         if self.q.ndim != 2 or self.q.shape != self.dq.shape:
             raise _core.ShapeError(f"reference: q and dq must both be (n_steps + 1, n), got {self.q.shape} and {self.dq.shape}")
 
@@ -90,6 +97,28 @@ class Sampled:
 
 Reference = Union[Sinusoids, Sampled]
 
+_REALS = ("duration", "Ts", "torque_noise_sigma", "sensor_noise_q", "sensor_noise_dq", "settling_time", "divergence_bound")
+
+
+def _pairs(name: str, value: Any, convert: Any) -> Tuple[Tuple[str, Any], ...]:
+    """A mapping or a sequence of ``(str, value)`` pairs as a tuple of pairs (sorted for
+    ``plant_scale``, whose order does not matter)."""
+    items = value.items() if isinstance(value, dict) else check.not_text_sequence(name, value)
+    out = []
+    for item in items:
+        if isinstance(item, (str, bytes)) or not isinstance(item, (tuple, list)) or len(item) != 2:
+            raise _core.ParameterError(f"{name}: expected (name, value) pairs, got {item!r}")
+        key, v = item
+        out.append((check.string(f"{name} key", key), convert(f"{name}[{key}]", v)))
+    return tuple(sorted(out)) if name == "plant_scale" else tuple(out)
+
+
+def _disturbance(d: Dict[str, Any]) -> "Disturbance":
+    try:
+        return Disturbance(**d)
+    except TypeError as err:
+        raise _core.ParameterError(f"sinusoidal_disturbances: {err}") from None
+
 
 @dataclass(frozen=True)
 class Disturbance:
@@ -99,6 +128,11 @@ class Disturbance:
     amplitude: float
     omega: float
     phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "joint", check.integer("sinusoidal_disturbances.joint", self.joint, 0))
+        for name in ("amplitude", "omega", "phase"):
+            object.__setattr__(self, name, check.real(f"sinusoidal_disturbances.{name}", getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -126,15 +160,27 @@ class Scenario:
     sources: Tuple[Tuple[str, str], ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
+        # Types here (every wrong one a ParameterError naming the field), ranges in the core.
+        if not isinstance(self.reference, (Sinusoids, Sampled)):
+            raise _core.ParameterError(f"reference: expected Sinusoids or Sampled, got {type(self.reference).__name__}")
+        object.__setattr__(self, "name", check.string("name", self.name))
+        for name in _REALS:
+            object.__setattr__(self, name, check.real(name, getattr(self, name)))
+        object.__setattr__(self, "substeps", check.integer("substeps", self.substeps))
         for name in ("initial_state", "constant_disturbance"):
             value = getattr(self, name)
             if value is not None:
-                object.__setattr__(self, name, tuple(float(x) for x in np.ravel(np.asarray(value, dtype=float))))
-        if isinstance(self.plant_scale, dict):
-            object.__setattr__(self, "plant_scale", tuple(sorted(self.plant_scale.items())))
-        if isinstance(self.sources, dict):
-            object.__setattr__(self, "sources", tuple(self.sources.items()))
-        object.__setattr__(self, "sinusoidal_disturbances", tuple(self.sinusoidal_disturbances))
+                object.__setattr__(self, name, check.vector(name, value))
+        object.__setattr__(self, "plant_scale", _pairs("plant_scale", self.plant_scale, check.real))
+        object.__setattr__(self, "sources", _pairs("sources", self.sources, check.string))
+        disturbances = []
+        for d in check.not_text_sequence("sinusoidal_disturbances", self.sinusoidal_disturbances):
+            if isinstance(d, dict):
+                d = _disturbance(d)
+            if not isinstance(d, Disturbance):
+                raise _core.ParameterError(f"sinusoidal_disturbances: expected Disturbance items, got {type(d).__name__}")
+            disturbances.append(d)
+        object.__setattr__(self, "sinusoidal_disturbances", tuple(disturbances))
         self.n_steps  # validates through the core
 
     @property
@@ -144,6 +190,9 @@ class Scenario:
 
     def replace(self, **changes: Any) -> "Scenario":
         """A copy with some fields changed (and checked)."""
+        unknown = sorted(set(changes) - set(self.__dataclass_fields__))
+        if unknown:
+            raise _core.ParameterError(f"{', '.join(unknown)}: unknown Scenario field; expected one of {sorted(self.__dataclass_fields__)}")
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> Dict[str, Any]:
@@ -179,19 +228,36 @@ class Scenario:
 
     @classmethod
     def from_json(cls, text: str) -> "Scenario":
-        """The inverse of ``to_json``."""
-        d = json.loads(text)
-        ref = d.pop("reference")
-        if ref.get("kind") == "sampled":
-            reference: Reference = Sampled(ref["q"], ref["dq"])
-        else:
-            reference = Sinusoids(
-                [[(t["amplitude"], t["omega"], t.get("phase", 0.0)) for t in joint] for joint in ref["terms"]],
-                ref.get("offset", ()),
-            )
-        d["sinusoidal_disturbances"] = tuple(Disturbance(**x) for x in d.get("sinusoidal_disturbances", []))
-        d["plant_scale"] = tuple(sorted(d.get("plant_scale", {}).items()))
-        return cls(reference=reference, **d)
+        """The inverse of ``to_json``. Malformed text is a ``ParameterError``."""
+        check.string("text", text)
+        try:
+            d = json.loads(text)
+        except ValueError as err:
+            raise _core.ParameterError(f"scenario: not valid JSON ({err})") from None
+        try:
+            if not isinstance(d, dict) or not isinstance(d.get("reference"), dict):
+                raise _core.ParameterError("scenario: expected a JSON object with a 'reference' object")
+            ref = d.pop("reference")
+            kind = ref.get("kind", "sinusoids")
+            if kind == "sampled":
+                reference: Reference = Sampled(ref["q"], ref["dq"])
+            elif kind == "sinusoids":
+                terms = check.not_text_sequence("reference.terms", ref["terms"])
+                reference = Sinusoids(
+                    [[(t["amplitude"], t["omega"], t.get("phase", 0.0)) for t in joint] for joint in terms],
+                    ref.get("offset", ()),
+                )
+            else:
+                raise _core.ParameterError(f"reference.kind: expected 'sinusoids' or 'sampled', got {kind!r}")
+            unknown = sorted(set(d) - set(cls.__dataclass_fields__))
+            if unknown:
+                raise _core.ParameterError(f"{', '.join(unknown)}: unknown Scenario field")
+            d["sinusoidal_disturbances"] = tuple(check.not_text_sequence("sinusoidal_disturbances", d.get("sinusoidal_disturbances", [])))
+            plant_scale = d.get("plant_scale", {})
+            d["plant_scale"] = tuple(sorted(plant_scale.items())) if isinstance(plant_scale, dict) else plant_scale
+            return cls(reference=reference, **d)
+        except (KeyError, TypeError, AttributeError) as err:
+            raise _core.ParameterError(f"scenario: malformed ({type(err).__name__}: {err})") from None
 
     def times(self) -> np.ndarray:
         """``t = k Ts`` for ``k = 0..n_steps``."""

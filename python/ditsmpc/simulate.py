@@ -81,6 +81,8 @@ def simulate(controller: _core.Controller, scenario: Scenario, seed: int = 0) ->
 
     The controller object is not changed. A diverging run comes back with ``success`` False.
     """
+    if not isinstance(controller, _core.Controller):
+        raise _core.ParameterError(f"controller: expected a ditsmpc.Controller, got {type(controller).__name__}")
     if not isinstance(scenario, Scenario):
         raise _core.ParameterError(f"scenario: expected a ditsmpc.Scenario, got {type(scenario).__name__}")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or not 0 <= int(seed) < 2**64:

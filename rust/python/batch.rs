@@ -19,7 +19,7 @@ use crate::scenario::Scenario;
 #[pyo3(signature = (controller, scenario, seeds, n_threads=None, progress=None, record=false))]
 pub fn monte_carlo<'py>(
     py: Python<'py>,
-    controller: &PyController,
+    controller: &Bound<'py, PyController>,
     scenario: &str,
     seeds: Vec<u64>,
     n_threads: Option<usize>,
@@ -27,7 +27,8 @@ pub fn monte_carlo<'py>(
     record: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sc = Scenario::from_json(scenario).py()?;
-    let ctrl = controller.inner.clone();
+    // A copy taken under a short borrow, so other threads may step the controller meanwhile.
+    let ctrl = controller.borrow().inner.clone();
     let control = BatchControl::default();
     let mut rows = std::thread::scope(|scope| -> PyResult<_> {
         let worker = scope.spawn(|| run_batch(&ctrl, &sc, &seeds, n_threads, record, &control));

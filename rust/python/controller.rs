@@ -5,7 +5,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyComplex, PyDict, PyTuple};
 
-use super::convert::{from_json, matrix, matrix_to_py, to_array1, to_json, to_py, vector, IntoPyResult, ParameterError};
+use super::convert::{from_json, matrix, matrix_to_py, string, to_array1, to_json, to_py, vector, IntoPyResult, ParameterError};
 use super::plant::PyArm2;
 use crate::config::{ControllerConfig, Method};
 use crate::controller::Controller;
@@ -14,7 +14,8 @@ use crate::plant::{Arm2, State};
 
 pub type ArmController = Controller<Arm2, 2>;
 
-fn parse_method(method: &str) -> PyResult<Method> {
+fn parse_method(method: &Bound<'_, PyAny>) -> PyResult<Method> {
+    let method = string("method", method)?;
     serde_json::from_value(serde_json::Value::String(method.to_lowercase()))
         .map_err(|_| ParameterError::new_err(format!("method: expected 'ditsmpc', 'aditsmc' or 'ditsmc', got {method:?}")))
 }
@@ -58,8 +59,21 @@ pub fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 
 /// The configuration of a preset (`"paper"` or `"stable"`) for `method`, as a dict.
 #[pyfunction]
-pub fn preset_config<'py>(py: Python<'py>, name: &str, method: &str) -> PyResult<Bound<'py, PyAny>> {
-    config_dict(py, &preset(name, parse_method(method)?)?)
+pub fn preset_config<'py>(py: Python<'py>, name: &Bound<'py, PyAny>, method: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    config_dict(py, &preset(&string("name", name)?, parse_method(method)?)?)
+}
+
+/// The `plant` argument: `None` (the paper's arm) or an `Arm2`.
+fn plant_arg(plant: Option<&Bound<'_, PyAny>>) -> PyResult<Option<PyArm2>> {
+    match plant {
+        Some(p) if !p.is_none() => p.extract::<PyArm2>().map(Some).map_err(|_| {
+            ParameterError::new_err(format!(
+                "plant: expected a ditsmpc.Arm2 or None, got {}",
+                p.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+            ))
+        }),
+        _ => Ok(None),
+    }
 }
 
 fn preset(name: &str, method: Method) -> PyResult<ControllerConfig> {
@@ -76,8 +90,10 @@ fn preset(name: &str, method: Method) -> PyResult<ControllerConfig> {
 /// `step(s, r, r_next)` takes the measured state `[q, q']` and the reference samples
 /// `[q_r, q_r']` at `t` and `t + Ts`, and returns the torque (N m).
 ///
-/// Threads: the methods hold the GIL; a Controller shared between threads is used by one
-/// thread at a time (pyo3 refuses concurrent mutable access with an error, it never races).
+/// Threads: every method holds the GIL and borrows the controller only while pure Rust code
+/// runs, so calls from several threads on one Controller never overlap and never fail with
+/// pyo3's "Already borrowed"; their steps interleave in one memory. `simulate` and
+/// `monte_carlo` work on a copy taken when they are called.
 #[pyclass(name = "Controller", module = "ditsmpc._core")]
 #[derive(Clone)]
 pub struct PyController {
@@ -94,8 +110,8 @@ impl PyController {
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new<'py>(
         py: Python<'py>,
-        method: &str,
-        plant: Option<PyArm2>,
+        method: &Bound<'py, PyAny>,
+        plant: Option<&Bound<'py, PyAny>>,
         model: Option<Bound<'py, PyAny>>,
         q0: Option<Bound<'py, PyAny>>,
         relinearize_every: Option<Bound<'py, PyAny>>,
@@ -144,28 +160,28 @@ impl PyController {
         ];
         let overrides: Vec<_> = named.into_iter().filter_map(|(k, v)| v.map(|v| (k.to_string(), v))).collect();
         let base = ControllerConfig { method: parse_method(method)?, ..ControllerConfig::default() };
-        Self::build(plant, with_overrides(base, &overrides)?)
+        Self::build(plant_arg(plant)?, with_overrides(base, &overrides)?)
     }
 
     /// The paper's preset for `method` (EQUATIONS.md as transcribed), with keyword overrides.
     #[staticmethod]
     #[pyo3(signature = (method, plant=None, **overrides))]
-    fn paper(method: &str, plant: Option<PyArm2>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Self::build(plant, with_overrides(preset("paper", parse_method(method)?)?, &kwargs_pairs(overrides)?)?)
+    fn paper(method: &Bound<'_, PyAny>, plant: Option<&Bound<'_, PyAny>>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::build(plant_arg(plant)?, with_overrides(preset("paper", parse_method(method)?)?, &kwargs_pairs(overrides)?)?)
     }
 
     /// The stable preset for `method` (the documented deviations that work), with overrides.
     #[staticmethod]
     #[pyo3(signature = (method, plant=None, **overrides))]
-    fn stable(method: &str, plant: Option<PyArm2>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Self::build(plant, with_overrides(preset("stable", parse_method(method)?)?, &kwargs_pairs(overrides)?)?)
+    fn stable(method: &Bound<'_, PyAny>, plant: Option<&Bound<'_, PyAny>>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::build(plant_arg(plant)?, with_overrides(preset("stable", parse_method(method)?)?, &kwargs_pairs(overrides)?)?)
     }
 
     /// A controller on the user's fixed discrete model: `A` (4, 4), `B` (4, 2), `s(t+1) = A s + B u + D`.
     #[staticmethod]
     #[pyo3(signature = (A, B, method, **overrides))]
     #[allow(non_snake_case)]
-    fn from_model(A: &Bound<'_, PyAny>, B: &Bound<'_, PyAny>, method: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn from_model(A: &Bound<'_, PyAny>, B: &Bound<'_, PyAny>, method: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let (ra, ca, a) = matrix("A", A)?;
         let (rb, cb, b) = matrix("B", B)?;
         if (ra, ca) != (4, 4) {
@@ -185,9 +201,10 @@ impl PyController {
     }
 
     #[staticmethod]
-    fn _from_json(text: &str) -> PyResult<Self> {
-        let mut inner: ArmController = serde_json::from_str(text).map_err(|e| ParameterError::new_err(format!("state: {e}")))?;
-        inner.restore();
+    fn _from_json(text: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text = string("state", text)?;
+        let mut inner: ArmController = serde_json::from_str(&text).map_err(|e| ParameterError::new_err(format!("state: {e}")))?;
+        inner.restore().py()?;
         Ok(Self { inner })
     }
 
@@ -218,8 +235,11 @@ impl PyController {
 
     /// Every parameter as a dict (the keywords of the constructor).
     #[getter]
-    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        config_dict(py, self.inner.config())
+    fn config<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        // Copy under a short borrow: `json.loads` runs Python code, during which another thread
+        // may step this controller.
+        let config = slf.borrow().inner.config().clone();
+        config_dict(slf.py(), &config)
     }
 
     /// The controller's model of the arm.
@@ -236,11 +256,13 @@ impl PyController {
 
     /// One control step: `s` (4,) measured, `r` and `r_next` (4,) reference samples; torque (2,).
     /// On error the memory is unchanged.
-    fn step<'py>(&mut self, py: Python<'py>, s: &Bound<'py, PyAny>, r: &Bound<'py, PyAny>, r_next: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn step<'py>(slf: &Bound<'py, Self>, s: &Bound<'py, PyAny>, r: &Bound<'py, PyAny>, r_next: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let st = |name: &str, o: &Bound<'py, PyAny>| -> PyResult<State<2>> { State::from_slice(name, &vector(name, o, Some(4))?).py() };
+        // Convert first (that may run Python code), then borrow for the pure-Rust step only, so
+        // that under the GIL no other thread can ever find the controller borrowed.
         let (s, r, rn) = (st("s", s)?, st("r", r)?, st("r_next", r_next)?);
-        let out = self.inner.step(&s, &r, &rn).py()?;
-        Ok(to_array1(py, out.tau.as_slice().to_vec()))
+        let out = slf.borrow_mut().inner.step(&s, &r, &rn).py()?;
+        Ok(to_array1(slf.py(), out.tau.as_slice().to_vec()))
     }
 
     /// Clears the memory (integral, delay estimates, step counter).
@@ -251,12 +273,13 @@ impl PyController {
     /// CB, its condition number, the zero-dynamics eigenvalues and the predictive gains of the
     /// model in use (or of the equilibrium model at `q`).
     #[pyo3(signature = (q=None))]
-    fn diagnostics<'py>(&self, py: Python<'py>, q: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    fn diagnostics<'py>(slf: &Bound<'py, Self>, q: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+        let py = slf.py();
         let q = match q {
-            Some(q) => Some(Vector2::from_column_slice(&vector("q", q, Some(2))?)),
-            None => None,
+            Some(q) if !q.is_none() => Some(Vector2::from_column_slice(&vector("q", q, Some(2))?)),
+            _ => None,
         };
-        let d = self.inner.diagnostics(q.as_ref()).py()?;
+        let d = slf.borrow().inner.diagnostics(q.as_ref()).py()?;
         let out = PyDict::new(py);
         let m2 = |v: &[f64]| matrix_to_py(py, &nalgebra::Matrix2::from_row_slice(v));
         out.set_item("CB", m2(&d.cb)?)?;

@@ -2,7 +2,7 @@
 //! Python exceptions (all subclasses of `ValueError`).
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -33,25 +33,144 @@ impl<T> IntoPyResult<T> for Result<T, Error> {
     }
 }
 
-/// Any array-like of numbers as float64 (converted if needed), with its shape, row-major.
-pub fn array(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<f64>)> {
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj
-        .extract()
-        .map_err(|_| ParameterError::new_err(format!("{name}: expected an array of real numbers (converted to float64)")))?;
-    let view = arr.as_array();
+/// The NumPy dtype kinds accepted as real numbers: signed and unsigned integers and floats.
+/// Booleans, complex numbers, strings and objects are refused (NumPy would cast some of them
+/// silently, dropping an imaginary part or parsing a string).
+const REAL_KINDS: &[u8] = b"iuf";
+
+fn not_real(name: &str, obj: &Bound<'_, PyAny>) -> PyErr {
+    let kind = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+    ParameterError::new_err(format!("{name}: expected real numbers (int or float, converted to float64), got {kind}"))
+}
+
+/// Maps an ordinary exception raised while converting `obj` to a `ParameterError`; lets
+/// `KeyboardInterrupt`, `SystemExit` and other non-`Exception` errors through.
+fn conversion_error(py: Python<'_>, name: &str, obj: &Bound<'_, PyAny>, err: PyErr) -> PyErr {
+    if err.is_instance_of::<pyo3::exceptions::PyException>(py) {
+        not_real(name, obj)
+    } else {
+        err
+    }
+}
+
+/// Any array-like of real numbers as float64 (converted if needed), with its shape, row-major.
+/// `check` sees the shape before the data is copied (so a huge wrong array is refused cheaply).
+fn array_checked(
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    check: impl FnOnce(&[usize]) -> PyResult<()>,
+) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    use numpy::{PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
+    let py = obj.py();
+    // Fast path: a float64 array.
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        let ro = a.try_readonly().map_err(|e| ParameterError::new_err(format!("{name}: {e}")))?;
+        let view = ro.as_array();
+        check(view.shape())?;
+        return Ok((view.shape().to_vec(), view.iter().copied().collect()));
+    }
+    // Fast path: a flat list or tuple of Python floats and ints.
+    let items = obj.cast::<PyList>().map(|l| l.iter().collect::<Vec<_>>()).or_else(|_| obj.cast::<PyTuple>().map(|t| t.iter().collect()));
+    if let Ok(items) = items {
+        let flat = items.iter().all(|x| x.is_exact_instance_of::<PyFloat>() || (x.is_instance_of::<PyInt>() && !x.is_instance_of::<PyBool>()));
+        if flat {
+            check(&[items.len()])?;
+            let data = items.iter().map(|x| x.extract::<f64>()).collect::<PyResult<Vec<f64>>>().map_err(|e| conversion_error(py, name, obj, e))?;
+            return Ok((vec![data.len()], data));
+        }
+    }
+    // Anything else through numpy.asarray, with its dtype checked before the cast.
+    let arr = py
+        .import("numpy")?
+        .call_method1("asarray", (obj,))
+        .map_err(|e| conversion_error(py, name, obj, e))?;
+    let untyped = arr.cast::<PyUntypedArray>().map_err(|_| not_real(name, obj))?;
+    if !REAL_KINDS.contains(&untyped.dtype().kind()) {
+        return Err(not_real(name, obj));
+    }
+    check(untyped.shape())?;
+    let converted = arr.call_method1("astype", ("float64",)).map_err(|e| conversion_error(py, name, obj, e))?;
+    let a = converted.cast::<PyArrayDyn<f64>>().map_err(|_| not_real(name, obj))?;
+    let ro = a.try_readonly().map_err(|e| ParameterError::new_err(format!("{name}: {e}")))?;
+    let view = ro.as_array();
     Ok((view.shape().to_vec(), view.iter().copied().collect()))
+}
+
+/// Any array-like of real numbers as float64, with its shape, row-major.
+pub fn array(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    array_checked(name, obj, |_| Ok(()))
 }
 
 /// A 1-D array of `len` entries (`None`: any length), finite.
 pub fn vector(name: &str, obj: &Bound<'_, PyAny>, len: Option<usize>) -> PyResult<Vec<f64>> {
-    let (shape, data) = array(name, obj)?;
-    let ok = shape.len() == 1 && len.is_none_or(|n| shape[0] == n);
-    if !ok {
-        let expected = len.map_or("(n,)".to_string(), |n| format!("({n},)"));
-        return Err(to_py(Error::shape(name, expected, format!("{shape:?}"))));
-    }
+    let (_, data) = array_checked(name, obj, |shape| {
+        if shape.len() == 1 && len.is_none_or(|n| shape[0] == n) {
+            Ok(())
+        } else {
+            let expected = len.map_or("(n,)".to_string(), |n| format!("({n},)"));
+            Err(to_py(Error::shape(name, expected, format!("{shape:?}"))))
+        }
+    })?;
     crate::error::check_finite(name, &data).py()?;
     Ok(data)
+}
+
+/// A real scalar: a Python int or float (not bool), or a NumPy integer or float scalar or 0-d
+/// array. Any other type is a `ParameterError` (never a `TypeError` or `OverflowError`).
+/// The value may be non-finite; range checks are the caller's.
+pub fn real(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    use pyo3::types::{PyBool, PyFloat, PyInt};
+    if obj.is_instance_of::<PyFloat>() || (obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>()) {
+        return obj.extract::<f64>().map_err(|e| conversion_error(obj.py(), name, obj, e));
+    }
+    let (_, data) = array_checked(name, obj, |shape| {
+        if shape.is_empty() {
+            Ok(())
+        } else {
+            Err(ParameterError::new_err(format!("{name}: expected a real number, got an array of shape {shape:?}")))
+        }
+    })?;
+    data.first().copied().ok_or_else(|| not_real(name, obj))
+}
+
+/// `real` for an optional argument (`None` and Python `None` give `None`).
+pub fn opt_real(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    match obj {
+        Some(o) if !o.is_none() => real(name, o).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// An integer in `[lo, hi]`: a Python int (not bool) or a NumPy integer scalar. Floats, even
+/// integral ones, and any other type are a `ParameterError`.
+pub fn integer(name: &str, obj: &Bound<'_, PyAny>, lo: i64, hi: i64) -> PyResult<i64> {
+    use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
+    use pyo3::types::{PyBool, PyInt};
+    let out_of_range = || ParameterError::new_err(format!("{name}: must be an integer in [{lo}, {hi}], got {obj}"));
+    let value = if obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>() {
+        obj.extract::<i64>().map_err(|_| out_of_range())?
+    } else {
+        // NumPy integer scalars: through a 0-d array, with the kind checked.
+        let arr = obj.py().import("numpy")?.call_method1("asarray", (obj,)).map_err(|e| conversion_error(obj.py(), name, obj, e))?;
+        let ok = arr.cast::<PyUntypedArray>().is_ok_and(|a| a.ndim() == 0 && b"iu".contains(&a.dtype().kind()));
+        if !ok {
+            return Err(ParameterError::new_err(format!("{name}: expected an integer, got {}", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default())));
+        }
+        arr.call_method0("item")?.extract::<i64>().map_err(|_| out_of_range())?
+    };
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(out_of_range())
+    }
+}
+
+/// A string argument (`method`, `name`, ...); any other type is a `ParameterError`.
+pub fn string(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    obj.extract::<String>().map_err(|_| {
+        ParameterError::new_err(format!("{name}: expected a string, got {}", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()))
+    })
 }
 
 /// A 2-D array, finite, returned as (rows, cols, row-major data).
@@ -93,9 +212,10 @@ pub fn to_json(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value
         return Ok(Value::Bool(obj.extract()?));
     }
     if obj.is_instance_of::<PyInt>() {
-        if let Ok(i) = obj.extract::<i64>() {
-            return Ok(Value::from(i));
-        }
+        return match obj.extract::<i64>() {
+            Ok(i) => Ok(Value::from(i)),
+            Err(_) => Err(ParameterError::new_err(format!("{name}: integer {obj} is out of range"))),
+        };
     }
     if obj.is_instance_of::<PyString>() {
         return Ok(Value::String(obj.extract()?));

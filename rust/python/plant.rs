@@ -5,7 +5,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use super::convert::{matrix, matrix_to_py, to_array1, to_array2, to_py, vector, IntoPyResult};
+use super::convert::{integer, matrix, matrix_to_py, opt_real, real, to_array1, to_array2, to_py, vector, IntoPyResult};
 use crate::discretize::{Discretize, Joints};
 use crate::error::{check_positive, Error};
 use crate::plant::{Arm2, Plant, State};
@@ -26,8 +26,29 @@ fn s_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<State<2>> {
     State::from_slice(name, &vector(name, obj, Some(4))?).py()
 }
 
+/// `m` if every entry is finite, else a `ParameterError` naming the inputs that overflowed.
+fn finite<const R: usize, const C: usize>(inputs: &str, m: nalgebra::SMatrix<f64, R, C>) -> PyResult<nalgebra::SMatrix<f64, R, C>> {
+    if m.iter().all(|v| v.is_finite()) {
+        Ok(m)
+    } else {
+        Err(to_py(Error::parameter(inputs, "the result is not finite (the inputs are too large)")))
+    }
+}
+
+fn finite_values(inputs: &str, v: Vec<f64>) -> PyResult<Vec<f64>> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v)
+    } else {
+        Err(to_py(Error::parameter(inputs, "the result is not finite (the inputs are too large)")))
+    }
+}
+
 fn jacobian_arrays<'py>(py: Python<'py>, s: &State<2>, tau: &Vector2<f64>, arm: &Arm2) -> PyResult<Bound<'py, PyTuple>> {
     let j = arm.accel_jacobians(s, tau);
+    let j_all = j.d_q.iter().chain(j.d_dq.iter()).chain(j.d_tau.iter());
+    if !j_all.into_iter().all(|v| v.is_finite()) {
+        return Err(to_py(Error::parameter("s, tau", "the Jacobians are not finite (the inputs are too large)")));
+    }
     let mut al = nalgebra::Matrix4::<f64>::zeros();
     al.fixed_view_mut::<2, 2>(0, 2).fill_with_identity();
     al.fixed_view_mut::<2, 2>(2, 0).copy_from(&j.d_q);
@@ -41,15 +62,22 @@ fn jacobian_arrays<'py>(py: Python<'py>, s: &State<2>, tau: &Vector2<f64>, arm: 
 impl PyArm2 {
     #[new]
     #[pyo3(signature = (v=None, q01=None, q02=None, g=None, g1=None, g2=None))]
-    fn new(v: Option<f64>, q01: Option<f64>, q02: Option<f64>, g: Option<f64>, g1: Option<f64>, g2: Option<f64>) -> PyResult<Self> {
+    fn new(
+        v: Option<&Bound<'_, PyAny>>,
+        q01: Option<&Bound<'_, PyAny>>,
+        q02: Option<&Bound<'_, PyAny>>,
+        g: Option<&Bound<'_, PyAny>>,
+        g1: Option<&Bound<'_, PyAny>>,
+        g2: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let d = Arm2::default();
         let inner = Arm2::new(
-            v.unwrap_or(d.v),
-            q01.unwrap_or(d.q01),
-            q02.unwrap_or(d.q02),
-            g.unwrap_or(d.g),
-            g1.unwrap_or(d.g1),
-            g2.unwrap_or(d.g2),
+            opt_real("v", v)?.unwrap_or(d.v),
+            opt_real("q01", q01)?.unwrap_or(d.q01),
+            opt_real("q02", q02)?.unwrap_or(d.q02),
+            opt_real("g", g)?.unwrap_or(d.g),
+            opt_real("g1", g1)?.unwrap_or(d.g1),
+            opt_real("g2", g2)?.unwrap_or(d.g2),
         )
         .py()?;
         Ok(Self { inner })
@@ -82,28 +110,29 @@ impl PyArm2 {
 
     /// `M(q)` (2, 2).
     fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix_to_py(py, &self.inner.mass_matrix(&q_arg("q", q)?))
+        matrix_to_py(py, &finite("q", self.inner.mass_matrix(&q_arg("q", q)?))?)
     }
 
     /// `C(q, q')` (2, 2).
     fn coriolis<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, dq: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix_to_py(py, &self.inner.coriolis(&q_arg("q", q)?, &q_arg("dq", dq)?))
+        matrix_to_py(py, &finite("q, dq", self.inner.coriolis(&q_arg("q", q)?, &q_arg("dq", dq)?))?)
     }
 
     /// `G(q)` (2,) (N m).
     fn gravity<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(to_array1(py, self.inner.gravity(&q_arg("q", q)?).as_slice().to_vec()))
+        Ok(to_array1(py, finite("q", self.inner.gravity(&q_arg("q", q)?))?.as_slice().to_vec()))
     }
 
     /// `s' = j(s, tau)` (4,).
     fn dynamics<'py>(&self, py: Python<'py>, s: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let d = self.inner.dynamics(&s_arg("s", s)?, &q_arg("tau", tau)?);
-        Ok(to_array1(py, d.to_vec()))
+        Ok(to_array1(py, finite_values("s, tau", d.to_vec())?))
     }
 
     /// `1/2 q'^T M q' + P(q)` (J).
     fn energy(&self, s: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.inner.energy(&s_arg("s", s)?))
+        let e = self.inner.energy(&s_arg("s", s)?);
+        Ok(finite_values("s", vec![e])?[0])
     }
 
     /// `(Al, Bl)` = Jacobians of eq. 2 at `(s, tau)`: (4, 4) and (4, 2).
@@ -118,19 +147,29 @@ impl PyArm2 {
     }
 
     /// The state after `dt` (s) of classical RK4 in `substeps` steps, torque held.
-    #[pyo3(signature = (s, tau, dt, substeps=1))]
-    fn step<'py>(&self, py: Python<'py>, s: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, substeps: i64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    #[pyo3(signature = (s, tau, dt, substeps=None), text_signature = "(self, s, tau, dt, substeps=1)")]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        s: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        dt: &Bound<'py, PyAny>,
+        substeps: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let dt = real("dt", dt)?;
         check_positive("dt", dt).py()?;
-        if !(1..=1_000_000).contains(&substeps) {
-            return Err(to_py(Error::parameter("substeps", format!("must lie in [1, 1000000], got {substeps}"))));
-        }
-        let next = self.inner.step(&s_arg("s", s)?, &q_arg("tau", tau)?, dt, substeps as usize);
-        Ok(to_array1(py, next.to_vec()))
+        let substeps = match substeps {
+            Some(k) if !k.is_none() => integer("substeps", k, 1, 1_000_000)? as usize,
+            _ => 1,
+        };
+        let next = self.inner.step(&s_arg("s", s)?, &q_arg("tau", tau)?, dt, substeps);
+        Ok(to_array1(py, finite_values("s, tau, dt", next.to_vec())?))
     }
 
     /// The full discrete model `(A, B)` of the zero-order hold at `(s, tau)` over `Ts`.
     #[pyo3(name = "discretize")]
-    fn py_discretize<'py>(&self, py: Python<'py>, s: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, ts: f64) -> PyResult<Bound<'py, PyTuple>> {
+    fn py_discretize<'py>(&self, py: Python<'py>, s: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, ts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let ts = real("ts", ts)?;
         let j = self.inner.accel_jacobians(&s_arg("s", s)?, &q_arg("tau", tau)?);
         let (a, b) = Joints::<2>::discrete_ab(&j, ts).py()?;
         let a = DMatrix::from_column_slice(4, 4, &a).transpose();
@@ -155,7 +194,8 @@ impl PyArm2 {
 #[pyfunction]
 #[pyo3(signature = (Al, Bl, Ts))]
 #[allow(non_snake_case)]
-pub fn zoh<'py>(py: Python<'py>, Al: &Bound<'py, PyAny>, Bl: &Bound<'py, PyAny>, Ts: f64) -> PyResult<Bound<'py, PyTuple>> {
+pub fn zoh<'py>(py: Python<'py>, Al: &Bound<'py, PyAny>, Bl: &Bound<'py, PyAny>, Ts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    let Ts = real("Ts", Ts)?;
     let (n, n2, a) = matrix("Al", Al)?;
     let (nb, m, b) = matrix("Bl", Bl)?;
     if n != n2 || n == 0 {

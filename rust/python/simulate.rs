@@ -50,9 +50,11 @@ pub fn reference_samples<'py>(py: Python<'py>, scenario: &str) -> PyResult<(Arra
 /// and metrics. The controller passed in is not changed.
 #[pyfunction]
 #[pyo3(signature = (controller, scenario, seed=0, record=true))]
-pub fn simulate<'py>(py: Python<'py>, controller: &PyController, scenario: &str, seed: u64, record: bool) -> PyResult<Bound<'py, PyDict>> {
+pub fn simulate<'py>(py: Python<'py>, controller: &Bound<'py, PyController>, scenario: &str, seed: u64, record: bool) -> PyResult<Bound<'py, PyDict>> {
     let sc = Scenario::from_json(scenario).py()?;
-    let ctrl = controller.inner.clone();
+    // A copy taken under a short borrow: the run (GIL released) never holds the Python object,
+    // so other threads may step the controller meanwhile.
+    let ctrl = controller.borrow().inner.clone();
     let res = py.detach(|| crate::simulate::simulate(&ctrl, &sc, seed, record)).py()?;
     run_dict(py, res.success, &res.message, res.failed_step, &res.metrics, res.trajectory, sc.ts)
 }

@@ -1,0 +1,489 @@
+"""Hostile inputs at every public entry point of ``ditsmpc``.
+
+Each test draws inputs with hypothesis (NaN, infinities, huge and tiny numbers, wrong shapes
+and dtypes, strings, None, empty arrays, negative and huge counts, durations that would take
+hours) and asserts that the only exceptions are the documented ones: ``ParameterError``,
+``ShapeError``, ``ModelError`` (all ``ValueError``). Anything else fails the test, including
+pyo3's ``PanicException`` (a ``BaseException``) and a ``TypeError`` or ``OverflowError`` from
+argument parsing. A result that does come back is checked too (finite, right shape). A hang is
+a bug as well: a watchdog ends the run if the module takes longer than two minutes.
+
+Calling a function with a wrong *signature* (a missing argument, an unknown keyword of
+``Controller(...)``) is a ``TypeError`` as for any Python function, and is not drawn here.
+
+Run with ``-s`` to see how many hostile inputs each entry point received.
+"""
+
+from __future__ import annotations
+
+import collections
+import faulthandler
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import ditsmpc
+from ditsmpc import Arm2, Controller, Disturbance, Sampled, Scenario, Sinusoids
+
+ALLOWED = (ditsmpc.ParameterError, ditsmpc.ShapeError, ditsmpc.ModelError)
+COUNTS: "collections.Counter[str]" = collections.Counter()
+#: Bounded and derandomized for CI (the whole file runs in well under a minute); set
+#: HOSTILE_EXAMPLES=5000 HOSTILE_RANDOM=1 for a longer, random hunt.
+EXAMPLES = int(os.environ.get("HOSTILE_EXAMPLES", "150"))
+HOSTILE = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    database=None,
+    derandomize=os.environ.get("HOSTILE_RANDOM") != "1",
+    suppress_health_check=list(HealthCheck),
+)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def watchdog_and_report():
+    faulthandler.dump_traceback_later(max(120, EXAMPLES), exit=True)
+    yield
+    faulthandler.cancel_dump_traceback_later()
+    width = max(len(k) for k in COUNTS) if COUNTS else 0
+    print("\nhostile inputs per entry point:")
+    for name in sorted(COUNTS):
+        print(f"  {name:<{width}}  {COUNTS[name]:6d}")
+    print(f"  {'total':<{width}}  {sum(COUNTS.values()):6d}")
+
+
+def call(entry, fn, *args, **kwargs):
+    """``(True, result)`` or ``(False, error)`` for a documented error; fails on anything else."""
+    COUNTS[entry] += 1
+    try:
+        return True, fn(*args, **kwargs)
+    except ALLOWED as err:
+        assert isinstance(err, ValueError) and str(err), f"{entry}: empty message"
+        return False, err
+    except KeyboardInterrupt:
+        raise
+    except BaseException as err:  # noqa: B902 - PanicException is a BaseException
+        pytest.fail(
+            f"{entry} raised {type(err).__module__}.{type(err).__name__}: {err}\n"
+            f"  args={args!r}\n  kwargs={kwargs!r}",
+            pytrace=False,
+        )
+
+
+def finite_array(x, shape=None):
+    a = np.asarray(x)
+    assert a.dtype == np.float64, a.dtype
+    assert np.all(np.isfinite(a)), a
+    if shape is not None:
+        assert a.shape == shape, (a.shape, shape)
+
+
+# ---------------------------------------------------------------------------------------------
+# Strategies
+
+SPECIAL = [0.0, -0.0, 1.0, -1.0, math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, 1e-300, 1e300, 2.0**53]
+floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(SPECIAL))
+ordinary = st.floats(-3.0, 3.0, allow_nan=False)
+ints = st.one_of(st.integers(-3, 40), st.sampled_from([-(2**63), 2**63, 2**64, 10**30, -(10**30), 1001, 10**6, 10**9]))
+junk = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.text(max_size=4),
+    st.binary(max_size=3),
+    st.complex_numbers(allow_nan=True, allow_infinity=True),
+    st.just(object()),
+    st.just([]),
+    st.just({}),
+    st.just({"a": 1.0}),
+    st.just([[1.0], [2.0, 3.0]]),
+    st.just(np.bool_(True)),
+    st.just(np.array(["a", "b"])),
+    st.just(np.array([1.0, None], dtype=object)),
+    st.just(np.array([1 + 2j, 3.0])),
+)
+scalar = st.one_of(floats, ints, junk, st.just(np.float32(0.5)), st.just(np.int64(7)), st.just(np.array(0.02)))
+dtypes = st.sampled_from([np.float64, np.float32, np.int64, np.uint8, np.bool_, np.complex128, np.float16])
+any_array = hnp.arrays(dtypes, hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=5))
+
+
+def vector(n, typical=ordinary):
+    """Mostly a right-sized vector (of hostile or ordinary numbers), else anything."""
+    right = st.one_of(
+        hnp.arrays(np.float64, (n,), elements=floats),
+        hnp.arrays(np.float64, (n,), elements=typical),
+        st.lists(typical, min_size=n, max_size=n),
+        st.tuples(*([typical] * n)),
+    )
+    return st.one_of(right, right, right, any_array, st.lists(floats, max_size=6), junk, scalar)
+
+
+def matrix(r, c):
+    right = st.one_of(hnp.arrays(np.float64, (r, c), elements=floats), hnp.arrays(np.float64, (r, c), elements=ordinary))
+    return st.one_of(right, right, any_array, junk)
+
+
+methods = st.one_of(st.sampled_from(["ditsmpc", "aditsmc", "ditsmc", "DITSMPC", "pid", ""]), junk, ints)
+good_methods = st.sampled_from(["ditsmpc", "aditsmc", "ditsmc"])
+
+#: Controller keywords with hostile values (and None, which means "Table 1's default").
+KEYWORD_VALUES = {
+    "model": st.one_of(st.sampled_from(["fixed", "reference", "measured", "sometimes"]), junk),
+    "q0": vector(2),
+    "relinearize_every": st.one_of(ints, scalar),
+    "measured_torque": st.one_of(st.sampled_from(["previous", "gravity", "x"]), junk),
+    "lambda1": scalar,
+    "lambda2": scalar,
+    "alpha": st.one_of(st.floats(-1, 2), scalar),
+    "varsigma": scalar,
+    "beta": scalar,
+    "Ts": st.one_of(st.sampled_from([0.01, 1e-300, 1e300, 0.0, -0.01]), scalar),
+    "Y": scalar,
+    "N": st.one_of(st.integers(-2, 30), st.sampled_from([0, 1001, 10**4, 10**12, 2**64]), scalar),
+    "kappa": scalar,
+    "integral_scale": scalar,
+    "switching": st.one_of(st.sampled_from(["constant", "reaching", "x"]), junk),
+    "reach_rate": scalar,
+    "reach_gain": scalar,
+    "tau_max": st.one_of(vector(2, st.floats(0, 1e3)), st.just([math.inf, 5.0])),
+    "d_init": vector(2),
+    "f_init": vector(2),
+    "max_condition": scalar,
+}
+keywords = st.dictionaries(st.sampled_from(sorted(KEYWORD_VALUES)), st.none(), max_size=5).flatmap(
+    lambda d: st.fixed_dictionaries({k: KEYWORD_VALUES[k] for k in d})
+)
+plants = st.one_of(st.none(), st.just(Arm2()), st.just(Arm2(v=20.0, g=0.0)), junk)
+
+
+def preset(draw_method="ditsmpc", kind="stable", **kw):
+    return getattr(Controller, kind)(draw_method, **kw)
+
+
+# ---------------------------------------------------------------------------------------------
+# Arm2 and zoh
+
+ARM_PARAMS = ["v", "q01", "q02", "g", "g1", "g2"]
+
+
+@HOSTILE
+@given(st.dictionaries(st.sampled_from(ARM_PARAMS), st.one_of(scalar, st.floats(0.1, 30)), max_size=6))
+def test_arm2_constructor(kwargs):
+    ok, arm = call("Arm2()", Arm2, **kwargs)
+    if ok:
+        assert all(math.isfinite(getattr(arm, p)) and getattr(arm, p) >= 0 for p in ARM_PARAMS)
+
+
+@HOSTILE
+@given(
+    st.sampled_from(["mass_matrix", "coriolis", "gravity", "dynamics", "energy", "jacobians", "linearize", "step", "discretize"]),
+    vector(2, st.floats(-10, 10)),
+    vector(2, st.floats(-10, 10)),
+    vector(4, st.floats(-10, 10)),
+    st.one_of(st.sampled_from([0.01, 1e-6, 1.0]), scalar),
+    st.one_of(st.integers(1, 4), ints, scalar),
+)
+def test_arm2_methods(name, q, tau, s, dt, substeps):
+    arm = Arm2()
+    args = {
+        "mass_matrix": ((q,), (2, 2)),
+        "coriolis": ((q, tau), (2, 2)),
+        "gravity": ((q,), (2,)),
+        "dynamics": ((s, tau), (4,)),
+        "energy": ((s,), ()),
+        "jacobians": ((s, tau), None),
+        "linearize": ((q,), None),
+        "step": ((s, tau, dt, substeps), (4,)),
+        "discretize": ((s, tau, dt), None),
+    }[name]
+    ok, out = call(f"Arm2.{name}", getattr(arm, name), *args[0])
+    if ok:
+        parts = out if isinstance(out, tuple) else (out,)
+        for p in parts:
+            assert np.all(np.isfinite(p))
+        if args[1] is not None:
+            assert np.shape(out) == args[1]
+
+
+@HOSTILE
+@given(st.integers(0, 4), st.integers(0, 3), st.data())
+def test_zoh(n, m, data):
+    al = data.draw(st.one_of(matrix(n, n), hnp.arrays(np.float64, (n, n), elements=st.floats(-1e3, 1e3))))
+    bl = data.draw(st.one_of(matrix(n, m), hnp.arrays(np.float64, (n, m), elements=st.floats(-1e3, 1e3))))
+    ts = data.draw(st.one_of(st.sampled_from([0.01, 1.0, 1e-300]), scalar))
+    ok, out = call("zoh", ditsmpc.zoh, al, bl, ts)
+    if ok:
+        a, b = out
+        finite_array(a, np.shape(al))
+        finite_array(b, np.shape(bl))
+
+
+# ---------------------------------------------------------------------------------------------
+# Controller construction
+
+
+@HOSTILE
+@given(methods, plants, keywords)
+def test_controller_constructor(method, plant, kwargs):
+    ok, c = call("Controller()", Controller, method, plant, **kwargs)
+    if ok:
+        assert c.steps == 0 and c.method in ("ditsmpc", "aditsmc", "ditsmc")
+        assert isinstance(c.config, dict)
+
+
+@HOSTILE
+@given(st.sampled_from(["paper", "stable"]), methods, plants, keywords, st.booleans())
+def test_presets(kind, method, plant, overrides, unknown):
+    if unknown:
+        overrides = {**overrides, "lamda1": 1.0}
+    ok, c = call(f"Controller.{kind}", getattr(Controller, kind), method, plant, **overrides)
+    assert not (ok and unknown), "an unknown keyword was accepted"
+
+
+@HOSTILE
+@given(matrix(4, 4), matrix(4, 2), methods, keywords, st.booleans())
+def test_from_model(a, b, method, overrides, near_arm):
+    if near_arm:
+        a, b = Arm2().discretize([0.2, 0.3, 0.0, 0.0], Arm2().gravity([0.2, 0.3]), 0.01)
+    ok, c = call("Controller.from_model", Controller.from_model, a, b, method, **overrides)
+    if ok:
+        ok, d = call("Controller.diagnostics", c.diagnostics)
+        if ok:
+            assert np.isfinite(d["condition"]) and d["condition"] >= 1.0 - 1e-9
+            finite_array(d["K_h"], (2, 2))
+
+
+@HOSTILE
+@given(methods, st.one_of(st.sampled_from(["paper", "stable", "other"]), junk))
+def test_config_functions(method, name):
+    COUNTS["default_config"] += 1
+    assert isinstance(ditsmpc.default_config(), dict)
+    call("preset_config", ditsmpc.preset_config, name, method)
+
+
+# ---------------------------------------------------------------------------------------------
+# Controller in a loop: step, diagnostics, reset; state unchanged after an error
+
+
+@HOSTILE
+@given(
+    good_methods,
+    st.sampled_from(["fixed", "reference", "measured"]),
+    st.sampled_from(["paper", "stable"]),
+    st.lists(st.tuples(vector(4), vector(4), vector(4)), min_size=1, max_size=6),
+    st.one_of(st.none(), vector(2)),
+)
+def test_step_diagnostics_reset(method, model, kind, steps, q):
+    c = preset(method, kind, model=model)
+    r0 = np.array([0.0, 1.0, 0.05, 0.0])
+    c.step(r0, r0, r0)
+    for s, r, r_next in steps:
+        before = c._to_json()
+        ok, tau = call("Controller.step", c.step, s, r, r_next)
+        if ok:
+            finite_array(tau, (2,))
+        else:
+            assert c._to_json() == before, "a failing step changed the controller's memory"
+    ok, d = call("Controller.diagnostics", c.diagnostics, q)
+    if ok:
+        assert np.isfinite(d["condition"])
+        assert all(np.isfinite(z.real) and np.isfinite(z.imag) for z in d["zero_dynamics"])
+    COUNTS["Controller.reset"] += 1
+    c.reset()
+    assert c.steps == 0
+
+
+@HOSTILE
+@given(st.one_of(st.text(max_size=30), junk), st.integers(0, 400), st.sampled_from(["", "x", "{", "null", "[]", '"N": 0', '"tau_max": [1.0]']))
+def test_restore_from_hostile_state(text, cut, insert):
+    valid = Controller.stable("ditsmpc", model="measured")._to_json()
+    for candidate in (text, valid[:cut] + insert + valid[cut:], valid.replace('"N":10', '"N":0'), valid.replace('"tau_max":null', '"tau_max":[1.0]')):
+        ok, c = call("Controller._from_json (pickle)", Controller._from_json, candidate)
+        if ok:
+            call("Controller.step", c.step, [0.0, 1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0])
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenario
+
+BASE = Scenario(
+    name="hostile",
+    reference=Sinusoids([[(1.0, 0.05, 0.0)], [(1.0, 0.05, math.pi / 2)]]),
+    duration=0.2,
+    Ts=0.01,
+    torque_noise_sigma=1.0,
+)
+SCENARIO_VALUES = {
+    "reference": st.one_of(
+        st.just(Sinusoids([[(1e308, 1e308, 1e308)], [(1.0, 0.05)]])),
+        st.just(Sinusoids([[(1.0, 0.05)]])),
+        st.just(Sampled(np.zeros((3, 2)), np.zeros((3, 2)))),
+        st.just(Sampled(np.ones((30, 2)), np.zeros((30, 2)))),
+        junk,
+    ),
+    # Durations that would run for hours are refused (at most 1e7 steps), not started.
+    "duration": st.one_of(st.sampled_from([0.05, 0.2, 0.004, 1e5 + 1, 1e6, 1e300, 0.0, -1.0]), scalar),
+    "Ts": st.one_of(st.sampled_from([0.01, 1e-300, 1e-9, 1e300]), scalar),
+    "name": st.one_of(st.text(max_size=5), junk),
+    "initial_state": st.one_of(st.none(), vector(4)),
+    "torque_noise_sigma": scalar,
+    "sensor_noise_q": scalar,
+    "sensor_noise_dq": scalar,
+    "constant_disturbance": st.one_of(st.none(), vector(2)),
+    "sinusoidal_disturbances": st.one_of(
+        st.just(()),
+        st.just((Disturbance(0, 1.0, 1.0),)),
+        st.just(({"joint": 1, "amplitude": 1e300, "omega": 1e300},)),
+        st.just(({"joint": 5, "amplitude": 1.0, "omega": 1.0},)),
+        st.just(({"joint": 0, "bogus": 1.0},)),
+        junk,
+    ),
+    "plant_scale": st.one_of(
+        st.just({"q01": 1.2}),
+        st.dictionaries(st.sampled_from(["v", "q01", "bogus"]), scalar, max_size=2),
+        st.just((("v", 2.0), "x")),
+        junk,
+    ),
+    "settling_time": scalar,
+    "substeps": st.one_of(st.integers(-1, 4), ints, scalar),
+    "divergence_bound": scalar,
+    "sources": st.one_of(st.just({"a": "b"}), junk),
+}
+scenario_changes = st.dictionaries(st.sampled_from(sorted(SCENARIO_VALUES)), st.none(), min_size=1, max_size=3).flatmap(
+    lambda d: st.fixed_dictionaries({k: SCENARIO_VALUES[k] for k in d})
+)
+
+
+@HOSTILE
+@given(scenario_changes)
+def test_scenario_constructor_and_replace(changes):
+    fields = {k: getattr(BASE, k) for k in ("name", "reference", "duration", "Ts")}
+    ok, sc = call("Scenario()", Scenario, **{**fields, **changes})
+    ok2, sc2 = call("Scenario.replace", BASE.replace, **changes)
+    assert ok == ok2
+    if ok:
+        assert 1 <= sc.n_steps <= 10_000_000
+        assert Scenario.from_json(sc.to_json()) == sc
+    call("Scenario.replace", BASE.replace, bogus_field=1.0)
+
+
+@HOSTILE
+@given(
+    st.one_of(st.text(max_size=40), junk),
+    st.sampled_from(sorted(json.loads(BASE.to_json()))),
+    st.one_of(st.none(), st.booleans(), st.integers(-(10**20), 10**20), st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=4), st.just([]), st.just({}), st.just([[1.0]])),
+)
+def test_scenario_from_json(text, key, value):
+    call("Scenario.from_json", Scenario.from_json, text)
+    d = json.loads(BASE.to_json())
+    d[key] = value
+    call("Scenario.from_json", Scenario.from_json, json.dumps(d))
+    d = json.loads(BASE.to_json())
+    d["reference"][key if key in ("kind", "terms", "offset") else "terms"] = value
+    call("Scenario.from_json", Scenario.from_json, json.dumps(d))
+
+
+@HOSTILE
+@given(st.one_of(st.lists(st.lists(st.tuples(floats, floats), max_size=2), max_size=3), junk, st.just("ab"), st.just([["ab"]])), st.one_of(st.just(()), vector(2)))
+def test_reference_types(terms, offset):
+    call("Sinusoids()", Sinusoids, terms, offset)
+    call("Sampled()", Sampled, terms, offset)
+
+
+# ---------------------------------------------------------------------------------------------
+# simulate, monte_carlo, sweep, metrics
+
+controllers = st.one_of(
+    st.builds(preset, good_methods, st.sampled_from(["paper", "stable"]), model=st.sampled_from(["fixed", "reference", "measured"])),
+    st.just(Controller.stable("ditsmpc", Ts=0.02)),
+    junk,
+)
+scenarios = st.one_of(st.just(BASE), scenario_changes.map(lambda ch: _try_replace(ch)), junk)
+seeds = st.one_of(st.integers(0, 2**64 - 1), st.sampled_from([-1, 2**64, 10**30]), scalar)
+
+
+def _try_replace(changes):
+    try:
+        return BASE.replace(**changes)
+    except ALLOWED:
+        return BASE
+
+
+@HOSTILE
+@given(controllers, scenarios, seeds)
+def test_simulate(controller, scenario, seed):
+    ok, res = call("simulate", ditsmpc.simulate, controller, scenario, seed)
+    if ok:
+        k = res.tau.shape[0]
+        assert res.q.shape == (k + 1, 2) and res.t.shape == (k + 1,)
+        for name in ("q", "dq", "tau", "d", "e", "h"):
+            finite_array(getattr(res, name))
+        if res.success:
+            assert k == scenario.n_steps and res.failed_step is None
+        else:
+            assert res.failed_step == k and res.message
+
+
+@settings(HOSTILE, max_examples=max(1, EXAMPLES * 4 // 15))
+@given(
+    controllers,
+    scenarios,
+    st.one_of(st.integers(0, 3), st.lists(st.integers(0, 2**64 - 1), max_size=3), st.sampled_from([-1, 10**8, 2**70]), st.just([1.5]), st.just(["a"]), st.just([True]), junk),
+    st.one_of(st.none(), st.integers(-1, 3), st.sampled_from([10**6, 2**70]), junk),
+    st.one_of(st.just(False), junk),
+    st.one_of(st.none(), st.integers(-2, 3), junk),
+    st.one_of(st.none(), junk),
+)
+def test_monte_carlo(controller, scenario, seeds_, n_threads, progress, chunk_size, executor):
+    ok, res = call(
+        "monte_carlo",
+        ditsmpc.monte_carlo,
+        controller,
+        scenario,
+        seeds_,
+        n_threads=n_threads,
+        executor=executor,
+        progress=progress,
+        chunk_size=chunk_size,
+    )
+    if ok:
+        assert len(res.seed) == len(res.mse) == len(res.success)
+
+
+@settings(HOSTILE, max_examples=max(1, EXAMPLES // 5))
+@given(
+    st.one_of(
+        st.dictionaries(
+            st.sampled_from(["lambda1", "N", "kappa", "torque_noise_sigma", "plant_scale.q01", "plant_scale", "bogus", "reference", "method"]),
+            st.one_of(st.lists(scalar, min_size=1, max_size=2), junk, st.just("ab")),
+            max_size=2,
+        ),
+        junk,
+    ),
+    st.one_of(st.integers(1, 2), junk),
+    st.booleans(),
+)
+def test_sweep(grid, seeds_, user_model):
+    if user_model:
+        a, b = Arm2().discretize([0.2, 0.3, 0.0, 0.0], Arm2().gravity([0.2, 0.3]), 0.01)
+        c = Controller.from_model(a, b, "ditsmpc", kappa=0.02, integral_scale=0.01)
+    else:
+        c = Controller.stable("ditsmc")
+    call("sweep", ditsmpc.sweep, c, BASE.replace(duration=0.05), grid, seeds_, progress=False)
+
+
+@HOSTILE
+@given(
+    st.one_of(hnp.arrays(np.float64, hnp.array_shapes(min_dims=1, max_dims=2, min_side=0, max_side=8), elements=floats), any_array, junk),
+    st.one_of(hnp.arrays(np.float64, hnp.array_shapes(min_dims=1, max_dims=2, min_side=0, max_side=8), elements=floats), any_array, junk),
+    st.one_of(st.just(0.01), scalar),
+    st.one_of(st.just(0.0), scalar),
+)
+def test_metrics(e, tau, ts, settling):
+    ok, m = call("metrics", ditsmpc.metrics, e, tau, ts, settling)
+    if ok:
+        assert set(m) >= {"mse", "iafv", "max_abs_error", "rms_torque", "chattering"}
