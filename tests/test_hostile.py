@@ -35,7 +35,7 @@ ALLOWED = (ditsmpc.ParameterError, ditsmpc.ShapeError, ditsmpc.ModelError)
 COUNTS: "collections.Counter[str]" = collections.Counter()
 #: Bounded and derandomized for CI (the whole file runs in well under a minute); set
 #: HOSTILE_EXAMPLES=5000 HOSTILE_RANDOM=1 for a longer, random hunt.
-EXAMPLES = int(os.environ.get("HOSTILE_EXAMPLES", "150"))
+EXAMPLES = int(os.environ.get("HOSTILE_EXAMPLES", "300"))
 HOSTILE = settings(
     max_examples=EXAMPLES,
     deadline=None,
@@ -180,16 +180,15 @@ def test_arm2_constructor(kwargs):
 
 @HOSTILE
 @given(
-    st.sampled_from(["mass_matrix", "coriolis", "gravity", "dynamics", "energy", "jacobians", "linearize", "step", "discretize"]),
     vector(2, st.floats(-10, 10)),
     vector(2, st.floats(-10, 10)),
     vector(4, st.floats(-10, 10)),
     st.one_of(st.sampled_from([0.01, 1e-6, 1.0]), scalar),
     st.one_of(st.integers(1, 4), ints, scalar),
 )
-def test_arm2_methods(name, q, tau, s, dt, substeps):
+def test_arm2_methods(q, tau, s, dt, substeps):
     arm = Arm2()
-    args = {
+    cases = {
         "mass_matrix": ((q,), (2, 2)),
         "coriolis": ((q, tau), (2, 2)),
         "gravity": ((q,), (2,)),
@@ -199,14 +198,14 @@ def test_arm2_methods(name, q, tau, s, dt, substeps):
         "linearize": ((q,), None),
         "step": ((s, tau, dt, substeps), (4,)),
         "discretize": ((s, tau, dt), None),
-    }[name]
-    ok, out = call(f"Arm2.{name}", getattr(arm, name), *args[0])
-    if ok:
-        parts = out if isinstance(out, tuple) else (out,)
-        for p in parts:
-            assert np.all(np.isfinite(p))
-        if args[1] is not None:
-            assert np.shape(out) == args[1]
+    }
+    for name, (args, shape) in cases.items():
+        ok, out = call(f"Arm2.{name}", getattr(arm, name), *args)
+        if ok:
+            for part in out if isinstance(out, tuple) else (out,):
+                assert np.all(np.isfinite(part))
+            if shape is not None:
+                assert np.shape(out) == shape
 
 
 @HOSTILE
@@ -428,7 +427,7 @@ def test_simulate(controller, scenario, seed):
             assert res.failed_step == k and res.message
 
 
-@settings(HOSTILE, max_examples=max(1, EXAMPLES * 4 // 15))
+@settings(HOSTILE, max_examples=max(1, EXAMPLES // 2))
 @given(
     controllers,
     scenarios,

@@ -216,3 +216,25 @@ def test_noise_stream_is_pinned_from_python():
     d = simulate(Controller.stable("ditsmpc"), sc, seed=0).d
     pinned = [[-0.4929664027828153, -0.16928617439177981], [0.07407733414806128, -0.21426887065795092], [-1.0022553032773422, -0.6427981563764343]]
     np.testing.assert_array_equal(d, pinned)
+
+
+def test_wrong_signatures_are_type_errors_as_documented():
+    # README, Guarantees: a wrong call signature is Python's TypeError; free keywords of the
+    # presets and of Scenario.replace are checked by name (ParameterError).
+    with pytest.raises(TypeError):
+        Controller("ditsmpc", lamda1=1.0)
+    with pytest.raises(TypeError):
+        Controller()
+    with pytest.raises(TypeError):
+        Controller.paper("ditsmpc", method="ditsmc")
+    with pytest.raises(ditsmpc.ParameterError):
+        Controller.paper("ditsmpc", lamda1=1.0)
+    with pytest.raises(ditsmpc.ParameterError):
+        SHORT.replace(durations=1.0)
+    # Wrong value types are ParameterErrors, not TypeErrors.
+    with pytest.raises(ditsmpc.ParameterError):
+        Controller(3)
+    with pytest.raises(ditsmpc.ParameterError):
+        ditsmpc.Arm2().step(R0, [0.0, 0.0], "0.01")
+    with pytest.raises(ditsmpc.ParameterError):
+        ditsmpc.Arm2(v=10**400)
