@@ -70,7 +70,11 @@ fn controller_step(c: &mut Criterion) {
             group.bench_function(id, |b| {
                 b.iter(|| {
                     let (s, r, rn) = &inputs[i];
-                    i = (i + 1) % inputs.len();
+                    // A compare, not `%`: an integer division would add ~10 ns to a ~35 ns step.
+                    i += 1;
+                    if i == inputs.len() {
+                        i = 0;
+                    }
                     black_box(ctrl.step(black_box(s), black_box(r), black_box(rn))).expect("step")
                 })
             });

@@ -52,19 +52,12 @@ pub struct Diagnostics {
     pub k_g_norm: f64,
 }
 
-/// The model a step uses: one the controller already holds, or a new one (kept in the memory
-/// for `fixed` without `q0` and for `measured`; used once for `reference`).
-enum Selected<'a, const N: usize> {
-    Held(&'a PreparedModel<N>),
-    New { model: PreparedModel<N>, keep: bool },
-}
-
-/// The memory's values after a step, computed before any of them is stored (so that an error
-/// leaves the memory unchanged).
+/// A step's output and the memory's values after it, computed before any of them is stored
+/// (so that an error leaves the memory unchanged).
 struct Next<const N: usize> {
+    out: StepOutput<N>,
     f: SVector<f64, N>,
     estimator: DelayEstimator<N>,
-    tau: SVector<f64, N>,
 }
 
 /// One of the three laws for an `N`-joint plant `P`, with the delay estimator `E` (eq. 15).
@@ -202,28 +195,32 @@ where
         PreparedModel::at_equilibrium(&self.plant, q, &self.config, self.horizon.as_ref())
     }
 
-    /// Picks (and if needed computes) the model for this step without touching the memory:
-    /// the one already held (fixed, or kept in the memory) by reference, else a new one.
-    fn select_model(&self, s: &State<N>, r: &State<N>) -> Result<Selected<'_, N>> {
+    /// The model this step uses if the controller already holds it: the fixed model, or the
+    /// one kept in the memory (`fixed` without `q0` after its first step; `measured` between
+    /// re-linearizations). `None`: the step needs a new one (`new_model`).
+    #[inline]
+    fn held_model(&self) -> Option<&PreparedModel<N>> {
         match self.config.model {
-            ModelMode::Fixed => match self.fixed.as_ref().or(self.memory.model.as_ref()) {
-                Some(m) => Ok(Selected::Held(m)),
-                None => Ok(Selected::New { model: self.reference_model(&r.q)?, keep: true }),
-            },
-            ModelMode::Reference => Ok(Selected::New { model: self.reference_model(&r.q)?, keep: false }),
+            ModelMode::Fixed => self.fixed.as_ref().or(self.memory.model.as_ref()),
+            ModelMode::Reference => None,
             ModelMode::Measured => {
                 let due = self.memory.steps.is_multiple_of(self.config.relinearize_every as u64);
-                match &self.memory.model {
-                    Some(m) if !due => Ok(Selected::Held(m)),
-                    _ => {
-                        let tau = match (self.config.measured_torque, self.memory.last_tau) {
-                            (LinearizationTorque::Previous, Some(t)) => t,
-                            _ => self.plant.gravity(&s.q),
-                        };
-                        let model = PreparedModel::at_point(&self.plant, s, &tau, &self.config, self.horizon.as_ref())?;
-                        Ok(Selected::New { model, keep: true })
-                    }
-                }
+                self.memory.model.as_ref().filter(|_| !due)
+            }
+        }
+    }
+
+    /// A new model for this step, computed without touching the memory: at the reference
+    /// position (`fixed` at its first step without `q0`, `reference`) or at the measured state.
+    fn new_model(&self, s: &State<N>, r: &State<N>) -> Result<PreparedModel<N>> {
+        match self.config.model {
+            ModelMode::Fixed | ModelMode::Reference => self.reference_model(&r.q),
+            ModelMode::Measured => {
+                let tau = match (self.config.measured_torque, self.memory.last_tau) {
+                    (LinearizationTorque::Previous, Some(t)) => t,
+                    _ => self.plant.gravity(&s.q),
+                };
+                PreparedModel::at_point(&self.plant, s, &tau, &self.config, self.horizon.as_ref())
             }
         }
     }
@@ -242,23 +239,22 @@ where
                 return Err(Error::parameter(name, "must contain only finite values (no NaN or infinity)"));
             }
         }
-        // The model is borrowed, not copied: `advance` only reads `self`, then the memory is
-        // updated once the borrow has ended.
-        let selected = self.select_model(s, r).map_err(|e| self.locate(e))?;
-        let model = match &selected {
-            Selected::Held(m) => *m,
-            Selected::New { model, .. } => model,
+        // A held model is borrowed, not copied: `advance` only reads `self`; the memory is
+        // updated after it, and only if the whole step succeeded.
+        let next = match self.held_model() {
+            Some(model) => self.advance(s, r, r_next, model)?,
+            None => {
+                let model = self.new_model(s, r).map_err(|e| self.locate(e))?;
+                let next = self.advance(s, r, r_next, &model)?;
+                // `fixed` keeps the model made at its first step, `measured` until the next
+                // re-linearization; `reference` makes one per step.
+                if self.config.model != ModelMode::Reference {
+                    self.memory.model = Some(model);
+                }
+                next
+            }
         };
-        let (out, next) = self.advance(s, r, r_next, model)?;
-        let kept = match selected {
-            Selected::New { model, keep: true } => Some(model),
-            _ => None,
-        };
-        self.commit(next);
-        if kept.is_some() {
-            self.memory.model = kept;
-        }
-        Ok(out)
+        Ok(self.commit(next))
     }
 
     /// One step with a model the caller prepared (the closed loop precomputes the models along
@@ -271,15 +267,15 @@ where
         r_next: &State<N>,
         model: &PreparedModel<N>,
     ) -> Result<StepOutput<N>> {
-        let (out, next) = self.advance(s, r, r_next, model)?;
-        self.commit(next);
-        Ok(out)
+        let next = self.advance(s, r, r_next, model)?;
+        Ok(self.commit(next))
     }
 
     /// The law's step on `model`, reading the memory without changing it: the output and the
-    /// memory's next values.
-    #[inline]
-    fn advance(&self, s: &State<N>, r: &State<N>, r_next: &State<N>, model: &PreparedModel<N>) -> Result<(StepOutput<N>, Next<N>)> {
+    /// memory's next values. Always inlined: returned through a call, the ~150-byte result
+    /// costs more than the copy it avoids (measured, BENCHMARKS.md).
+    #[inline(always)]
+    fn advance(&self, s: &State<N>, r: &State<N>, r_next: &State<N>, model: &PreparedModel<N>) -> Result<Next<N>> {
         let c = &self.config;
         let surface = SurfaceParams { lambda1: c.lambda1, lambda2: c.lambda2, alpha: c.alpha, integral_scale: c.integral_scale };
         let mem = &self.memory;
@@ -311,17 +307,18 @@ where
             return Err(Error::parameter("s", "the controller's integral or prediction would overflow at this state"));
         }
         estimator.record_prediction(predicted);
-        Ok((StepOutput { tau, h, e }, Next { f, estimator, tau }))
+        Ok(Next { out: StepOutput { tau, h, e }, f, estimator })
     }
 
-    /// Moves the memory one step on.
+    /// Moves the memory one step on; returns the step's output.
     #[inline]
-    fn commit(&mut self, next: Next<N>) {
+    fn commit(&mut self, next: Next<N>) -> StepOutput<N> {
         let mem = &mut self.memory;
         mem.f_prev = next.f;
         mem.estimator = next.estimator;
         mem.steps += 1;
-        mem.last_tau = Some(next.tau);
+        mem.last_tau = Some(next.out.tau);
+        next.out
     }
 
     /// Diagnostics of the model in use: the fixed model, else the last one the memory holds,
