@@ -5,7 +5,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyComplex, PyDict, PyTuple};
 
-use super::convert::{from_json, matrix, matrix_to_py, string, to_array1, to_json, to_py, vector, IntoPyResult, ParameterError};
+use super::convert::{from_json, matrix, matrix_to_py, string, to_json, to_py, vector, IntoPyResult, ParameterError};
 use super::plant::PyArm2;
 use crate::config::{ControllerConfig, Method};
 use crate::controller::Controller;
@@ -13,6 +13,26 @@ use crate::error::Error;
 use crate::plant::{Arm2, State};
 
 pub type ArmController = Controller<Arm2, 2>;
+
+/// A state argument `[q, q']` of `step`. A float64 NumPy array of shape (4,) (the usual argument
+/// of a control loop) is read element by element, without the general conversion's borrow
+/// bookkeeping and allocations (measured: ~1,900 of the ~2,800 instructions of a call);
+/// anything else goes through `vector`, which accepts every array-like and names what is wrong.
+/// Both paths end in the same check (`State::from_slice`: finite values).
+fn state_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<State<2>> {
+    use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+    let direct = obj.cast::<PyArray1<f64>>().ok().filter(|a| a.len() == 4).and_then(|a| {
+        let mut v = [0.0; 4];
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = a.get_owned(i)?;
+        }
+        Some(v)
+    });
+    match direct {
+        Some(v) => State::from_slice(name, &v).py(),
+        None => State::from_slice(name, &vector(name, obj, Some(4))?).py(),
+    }
+}
 
 fn parse_method(method: &Bound<'_, PyAny>) -> PyResult<Method> {
     let method = string("method", method)?;
@@ -257,12 +277,12 @@ impl PyController {
     /// One control step: `s` (4,) measured, `r` and `r_next` (4,) reference samples; torque (2,).
     /// On error the memory is unchanged.
     fn step<'py>(slf: &Bound<'py, Self>, s: &Bound<'py, PyAny>, r: &Bound<'py, PyAny>, r_next: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let st = |name: &str, o: &Bound<'py, PyAny>| -> PyResult<State<2>> { State::from_slice(name, &vector(name, o, Some(4))?).py() };
         // Convert first (that may run Python code), then borrow for the pure-Rust step only, so
         // that under the GIL no other thread can ever find the controller borrowed.
-        let (s, r, rn) = (st("s", s)?, st("r", r)?, st("r_next", r_next)?);
+        let (s, r, rn) = (state_arg("s", s)?, state_arg("r", r)?, state_arg("r_next", r_next)?);
         let out = slf.borrow_mut().inner.step(&s, &r, &rn).py()?;
-        Ok(to_array1(slf.py(), out.tau.as_slice().to_vec()))
+        // A NumPy-owned copy: cheaper than handing NumPy a Rust `Vec` to own.
+        Ok(PyArray1::from_slice(slf.py(), out.tau.as_slice()))
     }
 
     /// Clears the memory (integral, delay estimates, step counter).
