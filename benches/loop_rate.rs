@@ -19,7 +19,8 @@ use std::time::Duration;
 
 const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
 
-/// `ditsmpc.scenarios.paper_main` (python/ditsmpc/scenarios.py), `duration` seconds long.
+/// `ditsmpc.scenarios.paper_main` (python/ditsmpc/scenarios.py, `PAPER_SIGMA` = 0.025 N m),
+/// `duration` seconds long.
 fn paper_main(duration: f64) -> Scenario {
     let terms = vec![
         vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
@@ -28,7 +29,7 @@ fn paper_main(duration: f64) -> Scenario {
     let reference = serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).expect("reference to JSON");
     Scenario::from_json(&format!(
         r#"{{"name": "paper_main", "reference": {reference}, "duration": {duration}, "Ts": 0.01,
-            "torque_noise_sigma": 0.1, "settling_time": 5.0}}"#
+            "torque_noise_sigma": 0.025, "settling_time": 5.0}}"#
     ))
     .expect("paper_main")
 }
