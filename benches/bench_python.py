@@ -54,8 +54,7 @@ def recorded_inputs(law: str, n: int) -> list:
     """``(s, r, r_next)`` as NumPy (4,) arrays along a recorded stable run of ``n`` steps."""
     sc = scenarios.paper_main.replace(duration=n * 0.01)
     res = ditsmpc.simulate(Controller.stable(law), sc)
-    t = np.arange(n + 1) * 0.01
-    qr, dqr = sc.reference.sample(t)
+    qr, dqr = sc.reference_samples()
     r = np.hstack([qr, dqr])
     s = np.hstack([res.q, res.dq])
     return [(np.ascontiguousarray(s[k]), np.ascontiguousarray(r[k]), np.ascontiguousarray(r[k + 1])) for k in range(n)]

@@ -128,9 +128,8 @@ def diagnose(law, ctrl, scenario, res, r, terms, kwargs, k_q, k_tau):
     nxt = np.concatenate([res.q[ks + 1], res.dq[ks + 1]])
     lines.append(f"    package's recorded next state vs its own Arm2.step: {np.max(np.abs(nxt - p_pkg)):.3e}")
     # Model half: CB and (for DITSMPC) the gain at this step's linearisation point.
-    qr = ditsmpc.Sinusoids(terms).sample(np.array([t]))[0][0]
-    if kwargs["model"] == "fixed":
-        qr = ditsmpc.Sinusoids(terms).sample(np.array([0.0]))[0][0]
+    q_ref = scenario.reference_samples()[0]
+    qr = q_ref[0] if kwargs["model"] == "fixed" else q_ref[ks]
     diag = ctrl.diagnostics(qr)
     _, CB = output_model(qr, scenario.Ts, kwargs["kappa"], kwargs["params"])
     lines.append(f"    CB at q_lin = {qr}: max rel diff {np.max(np.abs(diag['CB'] - CB)) / np.max(np.abs(CB)):.3e}")

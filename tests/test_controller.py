@@ -110,11 +110,22 @@ def test_pickle_and_copy_keep_configuration_and_memory(kwargs):
 
 
 def test_torque_limit_clips_and_freezes_the_integral():
-    c = Controller.stable("ditsmc", tau_max=[1.0, 1.0])
+    import json
+
+    def integral(c):
+        return np.array(json.loads(c._to_json())["memory"]["f_prev"])
+
     s = np.array([0.0, 1.0, 0.0, 0.0])
     r = np.array([0.1, 1.1, 0.0, 0.0])
-    tau = c.step(s, r, r)
-    assert np.all(np.abs(tau) <= 1.0) and np.all(np.abs(tau) == 1.0)
+    free = Controller.stable("ditsmc")
+    free.step(s, r, r)
+    assert np.all(integral(free) != 0.0)  # without a limit F integrates the error
+    # Joint 1 saturates, joint 2 does not: only joint 2's integral moves (conditional integration).
+    limited = Controller.stable("ditsmc", tau_max=[1.0, 1e9])
+    tau = limited.step(s, r, r)
+    assert abs(tau[0]) == 1.0 and abs(tau[1]) < 1e9
+    f = integral(limited)
+    assert f[0] == 0.0 and f[1] == integral(free)[1]
 
 
 def test_from_model_uses_the_users_model():

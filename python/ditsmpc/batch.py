@@ -247,10 +247,12 @@ def sweep(
         for name, value in zip(names, values):
             if name.startswith("plant_scale."):
                 scale[name.split(".", 1)[1]] = check.real(name, value)
-            elif name in _SCENARIO_FIELDS:
-                sc_over[name] = value
             else:
-                ctrl_over[name] = value
+                # `Ts` is both: the controller and the scenario must share the period.
+                if name in _SCENARIO_FIELDS:
+                    sc_over[name] = value
+                if name in controller.config:
+                    ctrl_over[name] = value
         cfg = {**controller.config, **ctrl_over}
         method = cfg.pop("method")
         if user_model is None:

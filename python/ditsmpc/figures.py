@@ -98,14 +98,14 @@ def sensitivity(base: Dict[str, SimulationResult], changed: Dict[str, Simulation
     for row, m in enumerate(base):
         for j in range(2):
             ax = axes[row, j]
-            for r, style, lab in ((base[m], "-", "Table 1"), (changed[m], "--", "lambda1=1.5, lambda2=0.9, alpha=7/9")):
+            for r, color, lab in ((base[m], COLOR[m], "Table 1"), (changed[m], "0.35", "lambda1=1.5, lambda2=0.9, alpha=7/9")):
                 tw, ew, uw = _window(r, 245.0, 265.0)
-                ax.plot(tw, (ew if quantity == "error" else uw)[:, j], style, color=COLOR[m], lw=0.8, label=lab)
+                ax.plot(tw, (ew if quantity == "error" else uw)[:, j], "-", color=color, lw=0.7, alpha=0.85, label=lab)
+            ax.legend(fontsize=6, loc="upper right")
             unit = "rad" if quantity == "error" else "N m"
             sym = "e" if quantity == "error" else "\\tau"
             ax.set_ylabel(f"{LABEL[m]} ${sym}_{j + 1}$ ({unit})")
             ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
-    axes[0, 0].legend(fontsize=7)
     axes[0, 0].set_title("joint 1")
     axes[0, 1].set_title("joint 2")
     for ax in axes[-1]:
@@ -118,10 +118,12 @@ def paper_preset_failure(runs: Dict[str, SimulationResult]):
     """P1: under the paper preset the torque alternates every sample and the arm diverges."""
     plt = _plt()
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5), constrained_layout=True)
+    styles = {"ditsmc": ("o", "-"), "aditsmc": ("s", "--"), "ditsmpc": ("^", ":")}
     for m, r in runs.items():
         k = np.arange(r.tau.shape[0])
-        axes[0].plot(k, r.tau[:, 0], "o-", color=COLOR[m], ms=3, label=f"{LABEL[m]} ({r.message.split(':')[0]})")
-        axes[1].plot(np.arange(r.q.shape[0]), r.q[:, 0] - r.q[0, 0], "o-", color=COLOR[m], ms=3, label=LABEL[m])
+        mk, ls = styles[m]
+        axes[0].plot(k, r.tau[:, 0], marker=mk, ls=ls, color=COLOR[m], ms=5, mfc="none", label=f"{LABEL[m]} ({r.message.split(':')[0]})")
+        axes[1].plot(np.arange(r.q.shape[0]), r.q[:, 0] - r.q[0, 0], marker=mk, ls=ls, color=COLOR[m], ms=5, mfc="none", label=LABEL[m])
     axes[0].set_yscale("symlog", linthresh=100.0)
     axes[0].set_ylabel("$\\tau_1$ (N m), symmetric log")
     axes[1].set_ylabel("$q_1(k) - q_1(0)$ (rad)")
@@ -236,10 +238,11 @@ def write_all(out: str, presets: Sequence[str] = ("paper", "stable"), batches: O
         put(tracking(main, scenarios.paper_main, "Fig. 4 analogue: tracking on paper_main, stable preset"), "fig04_tracking_stable")
         for j in range(2):
             put(errors(main, j, f"Figs. 5-6 analogue: joint {j + 1} error, stable preset"), f"fig0{5 + j}_error_joint{j + 1}_stable")
-            put(torques(main, j, f"Figs. 7-10 analogue: joint {j + 1} torque, stable preset"), f"fig{7 + j:02d}_torque_joint{j + 1}_stable")
+            put(torques(main, j, f"Figs. 7-10 analogue (one panel per law): joint {j + 1} torque, stable preset"), f"fig{7 + j:02d}_torque_joint{j + 1}_stable")
         cx = _runs("stable", scenarios.paper_complex)
         put(tracking(cx, scenarios.paper_complex, "Fig. 11 analogue: complex trajectory, stable preset"), "fig11_complex_tracking_stable")
-        put(errors(cx, 0, "Fig. 12 analogue: complex trajectory, joint 1 error, stable preset"), "fig12_complex_error_joint1_stable")
+        for j in range(2):
+            put(errors(cx, j, f"Fig. 12 analogue: complex trajectory, joint {j + 1} error, stable preset"), f"fig12_complex_error_joint{j + 1}_stable")
         sens = _runs("stable", scenarios.paper_main, scenarios.SENSITIVITY_OVERRIDES)
         put(sensitivity(main, sens, "error"), "fig13_sensitivity_error_stable")
         put(sensitivity(main, sens, "torque"), "fig14_sensitivity_torque_stable")

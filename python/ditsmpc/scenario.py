@@ -53,20 +53,6 @@ class Sinusoids:
             ],
         }
 
-    def sample(self, t: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        """``(q_r, q_r')`` at times ``t`` (shape (len(t), n)), for plotting."""
-        t = np.asarray(t, dtype=float)
-        q = np.zeros((t.size, len(self.terms)))
-        dq = np.zeros_like(q)
-        for i, joint in enumerate(self.terms):
-            q[:, i] = self.offset[i] if self.offset else 0.0
-            for term in joint:
-                a, w = term[0], term[1]
-                phi = term[2] if len(term) > 2 else 0.0
-                q[:, i] += a * np.sin(w * t + phi)
-                dq[:, i] += a * w * np.cos(w * t + phi)
-        return q, dq
-
 
 @dataclass(frozen=True)
 class Sampled:
@@ -83,10 +69,6 @@ class Sampled:
 
     def to_dict(self) -> Dict[str, Any]:
         return {"kind": "sampled", "q": self.q.tolist(), "dq": self.dq.tolist()}
-
-    def sample(self, t: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        k = np.arange(len(np.asarray(t)))
-        return self.q[k], self.dq[k]
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Sampled) and np.array_equal(self.q, other.q) and np.array_equal(self.dq, other.dq)

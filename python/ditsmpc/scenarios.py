@@ -37,6 +37,10 @@ paper_main = Scenario(
         "initial_state": "assumption: on the reference (not given in the paper)",
         "settling_time": "assumption: 5 s before max |e| counts (transient of the first-step delay estimate)",
         "substeps": "assumption: one RK4 step per Ts, torque held (integrator not given)",
+        "sensor_noise_q, sensor_noise_dq": "assumption: none (the paper names only white noise interference)",
+        "constant_disturbance, sinusoidal_disturbances": "assumption: none besides the white torque noise",
+        "plant_scale": "assumption: none, the controller's model is the plant of eqs. 83-85 (Section 5)",
+        "divergence_bound": "ours: a run whose |state| exceeds 1e4 rad or rad/s is stopped as diverged",
     },
 )
 
@@ -54,6 +58,11 @@ paper_complex = Scenario(
         "torque_noise_sigma": "assumption: as paper_main",
         "initial_state": "assumption: on the reference",
         "settling_time": "assumption: 5 s",
+        "substeps": "assumption: one RK4 step per Ts, torque held",
+        "sensor_noise_q, sensor_noise_dq": "assumption: none",
+        "constant_disturbance, sinusoidal_disturbances": "assumption: none besides the white torque noise",
+        "plant_scale": "assumption: none (exact model)",
+        "divergence_bound": "ours: |state| <= 1e4",
     },
 )
 
