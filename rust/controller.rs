@@ -321,8 +321,9 @@ where
         next.out
     }
 
-    /// Diagnostics of the model in use: the fixed model, else the last one the memory holds,
-    /// else the equilibrium model at `q` (default: `q0`, or zero).
+    /// Diagnostics of one model: the user's `(A, B)` for `from_model`, otherwise the equilibrium
+    /// model at `q` (default: `q0`, or zero), i.e. the model `fixed` or `reference` would use
+    /// there. (The model a `measured` controller holds in memory is not reported.)
     pub fn diagnostics(&self, q: Option<&SVector<f64, N>>) -> Result<Diagnostics> {
         let s = 2 * N;
         let (model, a, b) = if let (Some(m), Some((a, b))) = (self.fixed, &self.user_ab) {

@@ -291,7 +291,7 @@ impl PyController {
     }
 
     /// CB, its condition number, the zero-dynamics eigenvalues and the predictive gains of the
-    /// model in use (or of the equilibrium model at `q`).
+    /// user's model (`from_model`), else of the equilibrium model at `q` (default: `q0`, or 0).
     #[pyo3(signature = (q=None))]
     fn diagnostics<'py>(slf: &Bound<'py, Self>, q: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
         let py = slf.py();
