@@ -16,7 +16,8 @@ pub type ArmController = Controller<Arm2, 2>;
 
 /// A state argument `[q, q']` of `step`. A float64 NumPy array of shape (4,) (the usual argument
 /// of a control loop) is read element by element, without the general conversion's borrow
-/// bookkeeping and allocations (measured: ~1,900 of the ~2,800 instructions of a call);
+/// bookkeeping and allocations (callgrind: ~190 instructions per argument instead of ~1,990;
+/// a whole call ~2,000 instead of ~7,900);
 /// anything else goes through `vector`, which accepts every array-like and names what is wrong.
 /// Both paths end in the same check (`State::from_slice`: finite values).
 fn state_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<State<2>> {
