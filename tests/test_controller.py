@@ -31,6 +31,12 @@ def test_presets_differ_only_by_the_documented_deviations():
         assert 0.01 <= stable["kappa"] <= 0.05
 
 
+def test_stable_preset_integral_follows_its_period():
+    assert Controller.stable("ditsmpc", Ts=0.005).config["integral_scale"] == 0.005
+    assert Controller.stable("ditsmpc", Ts=0.005, integral_scale=0.5).config["integral_scale"] == 0.5
+    assert Controller.paper("ditsmpc", Ts=0.005).config["integral_scale"] == 1.0
+
+
 def test_keywords_and_overrides_reach_the_core():
     c = Controller("aditsmc", lambda1=1.5, N=np.int64(3), q0=[0.1, 0.2], tau_max=np.array([50.0, 60.0]))
     assert c.config["lambda1"] == 1.5 and c.config["N"] == 3 and c.config["q0"] == [0.1, 0.2]

@@ -192,10 +192,17 @@ impl PyController {
     }
 
     /// The stable preset for `method` (the documented deviations that work), with overrides.
+    /// Its integral scale is `Ts`: overriding `Ts` alone moves `integral_scale` with it.
     #[staticmethod]
     #[pyo3(signature = (method, plant=None, **overrides))]
     fn stable(method: &Bound<'_, PyAny>, plant: Option<&Bound<'_, PyAny>>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Self::build(plant_arg(plant)?, with_overrides(preset("stable", parse_method(method)?)?, &kwargs_pairs(overrides)?)?)
+        let pairs = kwargs_pairs(overrides)?;
+        let mut config = with_overrides(preset("stable", parse_method(method)?)?, &pairs)?;
+        let named = |key: &str| pairs.iter().any(|(k, _)| k == key);
+        if named("Ts") && !named("integral_scale") {
+            config.integral_scale = config.ts;
+        }
+        Self::build(plant_arg(plant)?, config)
     }
 
     /// A controller on the user's fixed discrete model: `A` (4, 4), `B` (4, 2), `s(t+1) = A s + B u + D`.
