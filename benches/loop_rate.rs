@@ -11,7 +11,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
 use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
-use ditsmpc::simulate::{prepare, run};
+use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{simulate, Arm2, Controller, State};
 use nalgebra::Vector2;
 use std::hint::black_box;
@@ -23,10 +23,22 @@ const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
 /// `duration` seconds long.
 fn paper_main(duration: f64) -> Scenario {
     let terms = vec![
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: 0.0,
+        }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: std::f64::consts::FRAC_PI_2,
+        }],
     ];
-    let reference = serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).expect("reference to JSON");
+    let reference = serde_json::to_string(&Reference::Sinusoids {
+        offset: vec![],
+        terms,
+    })
+    .expect("reference to JSON");
     Scenario::from_json(&format!(
         r#"{{"name": "paper_main", "reference": {reference}, "duration": {duration}, "Ts": 0.01,
             "torque_noise_sigma": 0.025, "settling_time": 5.0}}"#
@@ -39,7 +51,11 @@ fn paper_main(duration: f64) -> Scenario {
 /// reference sample diverges: see BENCHMARKS.md).
 fn config(method: Method, model: ModelMode) -> ControllerConfig {
     let q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
-    ControllerConfig { model, q0, ..ControllerConfig::stable(method) }
+    ControllerConfig {
+        model,
+        q0,
+        ..ControllerConfig::stable(method)
+    }
 }
 
 fn controller(method: Method, model: ModelMode) -> Controller<Arm2, 2> {
@@ -54,7 +70,10 @@ fn recorded_inputs(method: Method, steps: usize) -> Vec<(State<2>, State<2>, Sta
     let t = res.trajectory.expect("trajectory");
     (0..steps)
         .map(|k| {
-            let s = State::new(Vector2::new(t.q[2 * k], t.q[2 * k + 1]), Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]));
+            let s = State::new(
+                Vector2::new(t.q[2 * k], t.q[2 * k + 1]),
+                Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]),
+            );
             (s, sc.reference_at::<2>(k), sc.reference_at::<2>(k + 1))
         })
         .collect()
@@ -95,7 +114,8 @@ fn closed_loop_step(c: &mut Criterion) {
     for model in [ModelMode::Fixed, ModelMode::Reference] {
         for method in LAWS {
             let ctrl = controller(method, model);
-            let (plant, models) = prepare(&ctrl, &sc).expect("prepare");
+            let (plant, models) =
+                prepare(&ctrl, &sc, &thread_pool(None).expect("pool")).expect("prepare");
             let id = BenchmarkId::new(format!("{model:?}").to_lowercase(), method.name());
             group.bench_function(id, |b| {
                 b.iter(|| {
@@ -114,12 +134,18 @@ fn closed_loop_step(c: &mut Criterion) {
 fn paper_main_run(c: &mut Criterion) {
     let sc = paper_main(300.0);
     let mut group = c.benchmark_group("paper_main_run");
-    group.sample_size(20).measurement_time(Duration::from_secs(8));
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
     for model in [ModelMode::Fixed, ModelMode::Reference] {
         for method in LAWS {
             let ctrl = controller(method, model);
             for record in [false, true] {
-                let name = format!("{}{}", format!("{model:?}").to_lowercase(), if record { "+record" } else { "" });
+                let name = format!(
+                    "{}{}",
+                    format!("{model:?}").to_lowercase(),
+                    if record { "+record" } else { "" }
+                );
                 group.bench_function(BenchmarkId::new(name, method.name()), |b| {
                     b.iter(|| {
                         let res = simulate(black_box(&ctrl), &sc, 0, record).expect("simulate");
@@ -132,7 +158,10 @@ fn paper_main_run(c: &mut Criterion) {
         // The models along the reference alone (what `reference` adds to a run).
         if model == ModelMode::Reference {
             let ctrl = controller(Method::Ditsmpc, model);
-            group.bench_function("prepare_reference_models/ditsmpc", |b| b.iter(|| prepare(black_box(&ctrl), &sc).expect("prepare")));
+            let pool = thread_pool(None).expect("pool");
+            group.bench_function("prepare_reference_models/ditsmpc", |b| {
+                b.iter(|| prepare(black_box(&ctrl), &sc, &pool).expect("prepare"))
+            });
         }
     }
     group.finish();

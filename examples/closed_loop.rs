@@ -9,12 +9,24 @@ use nalgebra::Vector2;
 
 fn main() -> ditsmpc::Result<()> {
     let terms = vec![
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: 0.0,
+        }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: std::f64::consts::FRAC_PI_2,
+        }],
     ];
     let scenario: Scenario = Scenario::from_json(&format!(
         r#"{{"name": "sin-cos", "reference": {}, "duration": 300.0, "torque_noise_sigma": 1.0, "settling_time": 5.0}}"#,
-        serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).unwrap_or_default()
+        serde_json::to_string(&Reference::Sinusoids {
+            offset: vec![],
+            terms
+        })
+        .unwrap_or_default()
     ))?;
 
     // A hand-written loop: measure, step the controller, apply the torque to the arm.
@@ -26,10 +38,19 @@ fn main() -> ditsmpc::Result<()> {
         s = arm.step(&s, &out.tau, 0.01, 1);
     }
     let r = scenario.reference_at::<2>(1000);
-    println!("hand loop, t = 10 s: q - q_r = {:?}", (s.q - r.q).as_slice());
+    println!(
+        "hand loop, t = 10 s: q - q_r = {:?}",
+        (s.q - r.q).as_slice()
+    );
     let _ = Vector2::<f64>::zeros();
 
-    for (preset, make) in [("paper", ControllerConfig::paper as fn(Method) -> ControllerConfig), ("stable", ControllerConfig::stable)] {
+    for (preset, make) in [
+        (
+            "paper",
+            ControllerConfig::paper as fn(Method) -> ControllerConfig,
+        ),
+        ("stable", ControllerConfig::stable),
+    ] {
         for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
             let c = Controller::new(arm, make(method))?;
             let res = simulate(&c, &scenario, 0, false)?;

@@ -15,7 +15,7 @@
 
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
 use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
-use ditsmpc::simulate::{prepare, run};
+use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{simulate, Arm2, Controller, State};
 use nalgebra::Vector2;
 use std::hint::black_box;
@@ -23,10 +23,22 @@ use std::hint::black_box;
 /// paper_main (python/ditsmpc/scenarios.py), `duration` seconds long.
 fn paper_main(duration: f64) -> ditsmpc::Result<Scenario> {
     let terms = vec![
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: 0.0,
+        }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: std::f64::consts::FRAC_PI_2,
+        }],
     ];
-    let reference = serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).unwrap_or_default();
+    let reference = serde_json::to_string(&Reference::Sinusoids {
+        offset: vec![],
+        terms,
+    })
+    .unwrap_or_default();
     Scenario::from_json(&format!(
         r#"{{"reference": {reference}, "duration": {duration}, "torque_noise_sigma": 0.025, "settling_time": 5.0}}"#
     ))
@@ -34,7 +46,14 @@ fn paper_main(duration: f64) -> ditsmpc::Result<Scenario> {
 
 fn controller(method: Method, model: ModelMode) -> ditsmpc::Result<Controller<Arm2, 2>> {
     let q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
-    Controller::new(Arm2::default(), ControllerConfig { model, q0, ..ControllerConfig::stable(method) })
+    Controller::new(
+        Arm2::default(),
+        ControllerConfig {
+            model,
+            q0,
+            ..ControllerConfig::stable(method)
+        },
+    )
 }
 
 fn main() -> ditsmpc::Result<()> {
@@ -48,18 +67,28 @@ fn main() -> ditsmpc::Result<()> {
     let sc = paper_main(30.0)?;
     let closed_loop = |model: ModelMode| -> ditsmpc::Result<()> {
         let c = controller(method, model)?;
-        let (plant, models) = prepare(&c, &sc)?;
+        let (plant, models) = prepare(&c, &sc, &thread_pool(None)?)?;
         let res = run(&c, &sc, &plant, &models, 0, false);
         println!("{}: {}", work, res.message);
         black_box(res);
         Ok(())
     };
     let steps = |model: ModelMode| -> ditsmpc::Result<()> {
-        let res = simulate(&controller(method, ModelMode::Reference)?, &paper_main(10.24)?, 0, true)?;
-        let Some(t) = res.trajectory else { return Ok(()) };
+        let res = simulate(
+            &controller(method, ModelMode::Reference)?,
+            &paper_main(10.24)?,
+            0,
+            true,
+        )?;
+        let Some(t) = res.trajectory else {
+            return Ok(());
+        };
         let inputs: Vec<_> = (0..1024)
             .map(|k| {
-                let s = State::new(Vector2::new(t.q[2 * k], t.q[2 * k + 1]), Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]));
+                let s = State::new(
+                    Vector2::new(t.q[2 * k], t.q[2 * k + 1]),
+                    Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]),
+                );
                 (s, sc.reference_at::<2>(k), sc.reference_at::<2>(k + 1))
             })
             .collect();
@@ -74,7 +103,11 @@ fn main() -> ditsmpc::Result<()> {
     };
     match work {
         "prepare" => {
-            let (_, models) = prepare(&controller(method, ModelMode::Reference)?, &sc)?;
+            let (_, models) = prepare(
+                &controller(method, ModelMode::Reference)?,
+                &sc,
+                &thread_pool(None)?,
+            )?;
             println!("prepare: {} models", models.map_or(0, |m| m.len()));
         }
         "run_reference" => closed_loop(ModelMode::Reference)?,

@@ -146,7 +146,10 @@ impl ControllerConfig {
     /// The paper as transcribed in EQUATIONS.md (its [reading]s that repair the text extraction
     /// kept): Table 1, `y = q`, `integral_scale = 1`, one fixed linearization, constant `beta`.
     pub fn paper(method: Method) -> Self {
-        Self { method, ..Self::default() }
+        Self {
+            method,
+            ..Self::default()
+        }
     }
 
     /// The smallest set of documented deviations that works on the nonlinear arm:
@@ -167,14 +170,20 @@ impl ControllerConfig {
         check_positive("lambda1", self.lambda1)?;
         check_positive("lambda2", self.lambda2)?;
         if !(self.alpha > 0.0 && self.alpha < 1.0) {
-            return Err(Error::parameter("alpha", format!("must lie in (0, 1), got {}", self.alpha)));
+            return Err(Error::parameter(
+                "alpha",
+                format!("must lie in (0, 1), got {}", self.alpha),
+            ));
         }
         check_non_negative("varsigma", self.varsigma)?;
         check_non_negative("beta", self.beta)?;
         check_positive("Ts", self.ts)?;
         check_non_negative("Y", self.y_weight)?;
         if self.horizon < 1 || self.horizon > MAX_HORIZON {
-            return Err(Error::parameter("N", format!("must lie in [1, {MAX_HORIZON}], got {}", self.horizon)));
+            return Err(Error::parameter(
+                "N",
+                format!("must lie in [1, {MAX_HORIZON}], got {}", self.horizon),
+            ));
         }
         if self.relinearize_every < 1 {
             return Err(Error::parameter("relinearize_every", "must be >= 1"));
@@ -184,7 +193,11 @@ impl ControllerConfig {
         check_non_negative("reach_rate", self.reach_rate)?;
         check_non_negative("reach_gain", self.reach_gain)?;
         check_positive("max_condition", self.max_condition)?;
-        for (name, list) in [("q0", &self.q0), ("d_init", &self.d_init), ("f_init", &self.f_init)] {
+        for (name, list) in [
+            ("q0", &self.q0),
+            ("d_init", &self.d_init),
+            ("f_init", &self.f_init),
+        ] {
             if let Some(v) = list {
                 crate::error::check_len(name, v, n)?;
                 crate::error::check_finite(name, v)?;
@@ -194,7 +207,10 @@ impl ControllerConfig {
             crate::error::check_len("tau_max", t, n)?;
             for &v in t {
                 if v.is_nan() || v < 0.0 {
-                    return Err(Error::parameter("tau_max", format!("must be >= 0 (inf allowed), got {v}")));
+                    return Err(Error::parameter(
+                        "tau_max",
+                        format!("must be >= 0 (inf allowed), got {v}"),
+                    ));
                 }
             }
         }

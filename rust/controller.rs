@@ -85,15 +85,20 @@ fn infinite<const N: usize>() -> SVector<f64, N> {
 /// whose point gave no usable linear model. Model errors (`CB`) keep their name.
 fn locate(err: Error, name: &str) -> Error {
     match err {
-        Error::Parameter { name: inner, message } => {
-            Error::parameter(name, format!("no usable linear model at this point ({inner}: {message})"))
-        }
+        Error::Parameter {
+            name: inner,
+            message,
+        } => Error::parameter(
+            name,
+            format!("no usable linear model at this point ({inner}: {message})"),
+        ),
         other => other,
     }
 }
 
 fn vector_or<const N: usize>(v: &Option<Vec<f64>>, default: f64) -> SVector<f64, N> {
-    v.as_ref().map_or(SVector::repeat(default), |v| SVector::from_column_slice(v))
+    v.as_ref()
+        .map_or(SVector::repeat(default), |v| SVector::from_column_slice(v))
 }
 
 impl<P: Plant<N>, const N: usize> Controller<P, N>
@@ -105,12 +110,15 @@ where
         config.validate(N)?;
         let horizon = Self::make_horizon(&config);
         let fixed = match (&config.model, &config.q0) {
-            (ModelMode::Fixed, Some(q0)) => {
-                Some(
-                    PreparedModel::at_equilibrium(&plant, &SVector::from_column_slice(q0), &config, horizon.as_ref())
-                        .map_err(|e| locate(e, "q0"))?,
+            (ModelMode::Fixed, Some(q0)) => Some(
+                PreparedModel::at_equilibrium(
+                    &plant,
+                    &SVector::from_column_slice(q0),
+                    &config,
+                    horizon.as_ref(),
                 )
-            }
+                .map_err(|e| locate(e, "q0"))?,
+            ),
             _ => None,
         };
         let memory = Memory {
@@ -120,14 +128,25 @@ where
             last_tau: None,
             model: None,
         };
-        Ok(Self { tau_max: vector_or(&config.tau_max, f64::INFINITY), config, plant, horizon, fixed, user_ab: None, memory })
+        Ok(Self {
+            tau_max: vector_or(&config.tau_max, f64::INFINITY),
+            config,
+            plant,
+            horizon,
+            fixed,
+            user_ab: None,
+            memory,
+        })
     }
 
     /// A controller on a fixed discrete model `(A, B)` that the user brings: `a` is `2N x 2N`,
     /// `b` is `2N x N`, both column-major. Requires `model = "fixed"`; `plant` is then unused.
     pub fn from_model(plant: P, a: &[f64], b: &[f64], config: ControllerConfig) -> Result<Self> {
         if config.model != ModelMode::Fixed {
-            return Err(Error::parameter("model", "from_model needs model = \"fixed\""));
+            return Err(Error::parameter(
+                "model",
+                "from_model needs model = \"fixed\"",
+            ));
         }
         let s = 2 * N;
         check_len("A", a, s * s)?;
@@ -151,7 +170,8 @@ where
     }
 
     fn make_horizon(config: &ControllerConfig) -> Option<PredictiveHorizon> {
-        (config.method == Method::Ditsmpc).then(|| PredictiveHorizon::new(config.horizon, config.lambda1, config.y_weight))
+        (config.method == Method::Ditsmpc)
+            .then(|| PredictiveHorizon::new(config.horizon, config.lambda1, config.y_weight))
     }
 
     pub fn config(&self) -> &ControllerConfig {
@@ -204,7 +224,10 @@ where
             ModelMode::Fixed => self.fixed.as_ref().or(self.memory.model.as_ref()),
             ModelMode::Reference => None,
             ModelMode::Measured => {
-                let due = self.memory.steps.is_multiple_of(self.config.relinearize_every as u64);
+                let due = self
+                    .memory
+                    .steps
+                    .is_multiple_of(self.config.relinearize_every as u64);
                 self.memory.model.as_ref().filter(|_| !due)
             }
         }
@@ -228,7 +251,14 @@ where
     /// Names the argument whose point gave no usable linear model: the reference position
     /// (`fixed` at its first step, `reference`) or the measured state (`measured`).
     fn locate(&self, err: Error) -> Error {
-        locate(err, if self.config.model == ModelMode::Measured { "s" } else { "r" })
+        locate(
+            err,
+            if self.config.model == ModelMode::Measured {
+                "s"
+            } else {
+                "r"
+            },
+        )
     }
 
     /// One control step: measured state `s(t)`, reference samples `r(t)` and `r(t+1)`
@@ -236,7 +266,10 @@ where
     pub fn step(&mut self, s: &State<N>, r: &State<N>, r_next: &State<N>) -> Result<StepOutput<N>> {
         for (name, x) in [("s", s), ("r", r), ("r_next", r_next)] {
             if !x.is_finite() {
-                return Err(Error::parameter(name, "must contain only finite values (no NaN or infinity)"));
+                return Err(Error::parameter(
+                    name,
+                    "must contain only finite values (no NaN or infinity)",
+                ));
             }
         }
         // A held model is borrowed, not copied: `advance` only reads `self`; the memory is
@@ -275,9 +308,20 @@ where
     /// memory's next values. Always inlined: returned through a call, the ~150-byte result
     /// costs more than the copy it avoids (measured, BENCHMARKS.md).
     #[inline(always)]
-    fn advance(&self, s: &State<N>, r: &State<N>, r_next: &State<N>, model: &PreparedModel<N>) -> Result<Next<N>> {
+    fn advance(
+        &self,
+        s: &State<N>,
+        r: &State<N>,
+        r_next: &State<N>,
+        model: &PreparedModel<N>,
+    ) -> Result<Next<N>> {
         let c = &self.config;
-        let surface = SurfaceParams { lambda1: c.lambda1, lambda2: c.lambda2, alpha: c.alpha, integral_scale: c.integral_scale };
+        let surface = SurfaceParams {
+            lambda1: c.lambda1,
+            lambda2: c.lambda2,
+            alpha: c.alpha,
+            integral_scale: c.integral_scale,
+        };
         let mem = &self.memory;
         // Output y = C s = q + kappa q' and its reference (eq. 9).
         let y = s.q + s.dq * c.kappa;
@@ -289,10 +333,16 @@ where
         let mut estimator = mem.estimator;
         let cd = estimator.update(&y);
         let m = &model.output;
-        let rhs = h / c.lambda1 - f * (c.lambda2 / c.lambda1) + y_r_next - m.ca_q * s.q - m.ca_dq * s.dq - cd;
+        let rhs = h / c.lambda1 - f * (c.lambda2 / c.lambda1) + y_r_next
+            - m.ca_q * s.q
+            - m.ca_dq * s.dq
+            - cd;
         let raw = laws::torque(c, model, &rhs, &h, &estimator.innovation());
         if !raw.iter().all(|v| v.is_finite()) {
-            return Err(Error::parameter("s", "the control law produced a non-finite torque at this state"));
+            return Err(Error::parameter(
+                "s",
+                "the control law produced a non-finite torque at this state",
+            ));
         }
         // Torque limit with conditional integration: a saturated joint keeps F(t-1) (anti-windup).
         let mut tau = raw;
@@ -304,10 +354,17 @@ where
         }
         let predicted = m.predict(&s.q, &s.dq, &tau);
         if !(f.iter().all(|v| v.is_finite()) && predicted.iter().all(|v| v.is_finite())) {
-            return Err(Error::parameter("s", "the controller's integral or prediction would overflow at this state"));
+            return Err(Error::parameter(
+                "s",
+                "the controller's integral or prediction would overflow at this state",
+            ));
         }
         estimator.record_prediction(predicted);
-        Ok(Next { out: StepOutput { tau, h, e }, f, estimator })
+        Ok(Next {
+            out: StepOutput { tau, h, e },
+            f,
+            estimator,
+        })
     }
 
     /// Moves the memory one step on; returns the step's output.
@@ -335,7 +392,8 @@ where
             };
             let st = State::new(q, SVector::zeros());
             let jac = self.plant.accel_jacobians(&st, &self.plant.gravity(&q));
-            let (a, b) = Joints::<N>::discrete_ab(&jac, self.config.ts).map_err(|e| locate(e, "q"))?;
+            let (a, b) =
+                Joints::<N>::discrete_ab(&jac, self.config.ts).map_err(|e| locate(e, "q"))?;
             (self.reference_model(&q).map_err(|e| locate(e, "q"))?, a, b)
         };
         let a = DMatrix::from_column_slice(s, s, &a);
@@ -362,8 +420,15 @@ where
         } else {
             Vec::new()
         };
-        if zero_dynamics.len() != N || !zero_dynamics.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-            return Err(Error::model("A", "the zero dynamics are not finite: the model's entries overflow"));
+        if zero_dynamics.len() != N
+            || !zero_dynamics
+                .iter()
+                .all(|v| v.re.is_finite() && v.im.is_finite())
+        {
+            return Err(Error::model(
+                "A",
+                "the zero dynamics are not finite: the model's entries overflow",
+            ));
         }
         let row_major = |m: &SMatrix<f64, N, N>| m.transpose().as_slice().to_vec();
         Ok(Diagnostics {
@@ -377,5 +442,3 @@ where
         })
     }
 }
-
-

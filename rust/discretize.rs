@@ -17,19 +17,30 @@ pub const ZOH_NORM_LIMIT: f64 = 500.0;
 pub type DiscretePair<S, M> = (OMatrix<f64, S, S>, OMatrix<f64, S, M>);
 
 /// `(A, B)` of the zero-order hold of `s' = Al s + Bl u` over `ts`, for static or dynamic sizes.
-pub fn zoh<S, M>(al: &OMatrix<f64, S, S>, bl: &OMatrix<f64, S, M>, ts: f64) -> Result<DiscretePair<S, M>>
+pub fn zoh<S, M>(
+    al: &OMatrix<f64, S, S>,
+    bl: &OMatrix<f64, S, M>,
+    ts: f64,
+) -> Result<DiscretePair<S, M>>
 where
     S: Dim + DimAdd<M>,
     M: Dim,
     DimSum<S, M>: DimMin<DimSum<S, M>, Output = DimSum<S, M>>,
-    DefaultAllocator: Allocator<S, S> + Allocator<S, M> + Allocator<DimSum<S, M>, DimSum<S, M>> + Allocator<DimSum<S, M>>,
+    DefaultAllocator: Allocator<S, S>
+        + Allocator<S, M>
+        + Allocator<DimSum<S, M>, DimSum<S, M>>
+        + Allocator<DimSum<S, M>>,
 {
     check_positive("Ts", ts)?;
     check_finite("Al", al.iter())?;
     check_finite("Bl", bl.iter())?;
     let (s_dim, m_dim) = bl.shape_generic();
     if al.nrows() != bl.nrows() {
-        return Err(Error::shape("Bl", format!("({}, m)", al.nrows()), format!("{:?}", bl.shape())));
+        return Err(Error::shape(
+            "Bl",
+            format!("({}, m)", al.nrows()),
+            format!("{:?}", bl.shape()),
+        ));
     }
     let n = s_dim.value();
     let m = m_dim.value();
@@ -81,7 +92,12 @@ pub struct OutputModel<const N: usize> {
 
 impl<const N: usize> OutputModel<N> {
     /// `C A s + C B u` without the disturbance.
-    pub fn predict(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>, u: &SVector<f64, N>) -> SVector<f64, N> {
+    pub fn predict(
+        &self,
+        q: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+        u: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
         self.ca_q * q + self.ca_dq * dq + self.cb * u
     }
 }
@@ -99,7 +115,9 @@ pub trait Discretize<const N: usize> {
 }
 
 /// `Al = [[0, I], [d_q, d_dq]]`, `Bl = [[0], [d_tau]]` as stack matrices of size `S = 2N`.
-fn continuous<const N: usize, const S: usize>(jac: &AccelJacobian<N>) -> (SMatrix<f64, S, S>, SMatrix<f64, S, N>) {
+fn continuous<const N: usize, const S: usize>(
+    jac: &AccelJacobian<N>,
+) -> (SMatrix<f64, S, S>, SMatrix<f64, S, N>) {
     const { assert!(S == 2 * N) };
     let mut al = SMatrix::<f64, S, S>::zeros();
     let mut bl = SMatrix::<f64, S, N>::zeros();
@@ -122,7 +140,11 @@ where
     zoh(&al, &bl, ts)
 }
 
-fn output_static<const N: usize, const S: usize, const T: usize>(jac: &AccelJacobian<N>, ts: f64, kappa: f64) -> Result<OutputModel<N>>
+fn output_static<const N: usize, const S: usize, const T: usize>(
+    jac: &AccelJacobian<N>,
+    ts: f64,
+    kappa: f64,
+) -> Result<OutputModel<N>>
 where
     Const<S>: DimAdd<Const<N>, Output = Const<T>>,
     Const<T>: DimMin<Const<T>, Output = Const<T>>,

@@ -30,7 +30,11 @@ impl Error {
         }
     }
 
-    pub fn shape(name: impl Into<String>, expected: impl Into<String>, got: impl Into<String>) -> Self {
+    pub fn shape(
+        name: impl Into<String>,
+        expected: impl Into<String>,
+        got: impl Into<String>,
+    ) -> Self {
         Error::Shape {
             name: name.into(),
             expected: expected.into(),
@@ -51,7 +55,10 @@ pub fn check_finite<'a>(name: &str, values: impl IntoIterator<Item = &'a f64>) -
     if values.into_iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(Error::parameter(name, "must contain only finite values (no NaN or infinity)"))
+        Err(Error::parameter(
+            name,
+            "must contain only finite values (no NaN or infinity)",
+        ))
     }
 }
 
@@ -60,7 +67,10 @@ pub fn check_positive(name: &str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Error::parameter(name, format!("must be finite and > 0, got {value}")))
+        Err(Error::parameter(
+            name,
+            format!("must be finite and > 0, got {value}"),
+        ))
     }
 }
 
@@ -69,7 +79,10 @@ pub fn check_non_negative(name: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::parameter(name, format!("must be finite and >= 0, got {value}")))
+        Err(Error::parameter(
+            name,
+            format!("must be finite and >= 0, got {value}"),
+        ))
     }
 }
 
@@ -78,6 +91,10 @@ pub fn check_len(name: &str, values: &[f64], expected: usize) -> Result<()> {
     if values.len() == expected {
         Ok(())
     } else {
-        Err(Error::shape(name, format!("({expected},)"), format!("({},)", values.len())))
+        Err(Error::shape(
+            name,
+            format!("({expected},)"),
+            format!("({},)", values.len()),
+        ))
     }
 }

@@ -32,7 +32,12 @@ pub struct DelayEstimator<const N: usize> {
 
 impl<const N: usize> DelayEstimator<N> {
     pub fn new(initial: SVector<f64, N>) -> Self {
-        Self { initial, predicted: None, current: initial, previous: initial }
+        Self {
+            initial,
+            predicted: None,
+            current: initial,
+            previous: initial,
+        }
     }
 }
 
@@ -75,7 +80,10 @@ mod tests {
         assert_eq!(est.update(&Vector2::new(1.0, 2.0)), Vector2::new(0.5, -0.5));
         assert_eq!(est.innovation(), Vector2::new(0.5, -0.5));
         est.record_prediction(Vector2::new(1.0, 1.0));
-        assert_eq!(est.update(&Vector2::new(1.25, 1.0)), Vector2::new(0.25, 0.0));
+        assert_eq!(
+            est.update(&Vector2::new(1.25, 1.0)),
+            Vector2::new(0.25, 0.0)
+        );
         assert_eq!(est.innovation(), Vector2::new(-0.25, 0.5));
         est.reset();
         assert_eq!(est.update(&Vector2::new(9.0, 9.0)), Vector2::zeros());

@@ -37,7 +37,9 @@ pub fn torque<const N: usize>(
             Switching::Constant => model.cb_inv * (rhs - h.map(sign) * config.beta),
             // h(t+1) = (1 - q Ts) h - eps Ts sign(h): the output-space increment divided by lambda1.
             Switching::Reaching => {
-                let reach = h.map(|x| -config.reach_rate * ts * x - config.reach_gain * ts * sign(x)) / config.lambda1;
+                let reach = h
+                    .map(|x| -config.reach_rate * ts * x - config.reach_gain * ts * sign(x))
+                    / config.lambda1;
                 model.cb_inv * (rhs + reach)
             }
         },

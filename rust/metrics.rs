@@ -81,13 +81,27 @@ impl<const N: usize> MetricAccumulator<N> {
 
     pub fn finish(&self) -> Metrics {
         let count = (self.steps * N) as f64;
-        let mean = |sum: f64| if self.steps == 0 { f64::NAN } else { sum / count };
+        let mean = |sum: f64| {
+            if self.steps == 0 {
+                f64::NAN
+            } else {
+                sum / count
+            }
+        };
         Metrics {
             mse: mean(self.sum_e2),
             iafv: self.iafv,
-            max_abs_error: if self.settled_steps == 0 { f64::NAN } else { self.max_abs_error },
+            max_abs_error: if self.settled_steps == 0 {
+                f64::NAN
+            } else {
+                self.max_abs_error
+            },
             rms_torque: mean(self.sum_tau2).sqrt(),
-            chattering: if self.increments == 0 { 0.0 } else { self.sign_changes as f64 / self.increments as f64 },
+            chattering: if self.increments == 0 {
+                0.0
+            } else {
+                self.sign_changes as f64 / self.increments as f64
+            },
             steps: self.steps,
         }
     }
@@ -101,8 +115,16 @@ mod tests {
     #[test]
     fn hand_computed_metrics() {
         let mut acc = MetricAccumulator::<2>::default();
-        let taus = [Vector2::new(1.0, 0.0), Vector2::new(3.0, -1.0), Vector2::new(2.0, 1.0)];
-        let errs = [Vector2::new(0.1, 0.0), Vector2::new(-0.2, 0.1), Vector2::new(0.0, 0.3)];
+        let taus = [
+            Vector2::new(1.0, 0.0),
+            Vector2::new(3.0, -1.0),
+            Vector2::new(2.0, 1.0),
+        ];
+        let errs = [
+            Vector2::new(0.1, 0.0),
+            Vector2::new(-0.2, 0.1),
+            Vector2::new(0.0, 0.3),
+        ];
         for (k, (e, t)) in errs.iter().zip(&taus).enumerate() {
             acc.push(e, t, k >= 1);
         }

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::metrics::Metrics;
 use crate::plant::Plant;
 use crate::scenario::Scenario;
-use crate::simulate::{prepare, run, Trajectory};
+use crate::simulate::{prepare, run, thread_pool, Trajectory};
 
 /// Largest thread count accepted: rows do not depend on it, and asking the system for
 /// millions of threads would only exhaust it.
@@ -53,22 +53,30 @@ where
     Joints<N>: Discretize<N>,
 {
     if n_threads.is_some_and(|n| !(1..=MAX_THREADS).contains(&n)) {
-        return Err(Error::parameter("n_threads", format!("must lie in [1, {MAX_THREADS}], got {n_threads:?}")));
+        return Err(Error::parameter(
+            "n_threads",
+            format!("must lie in [1, {MAX_THREADS}], got {n_threads:?}"),
+        ));
     }
-    let (plant, models) = prepare(controller, scenario)?;
+    let pool = thread_pool(n_threads)?;
+    let (plant, models) = prepare(controller, scenario, &pool)?;
     let one = |&seed: &u64| -> Option<SeedResult> {
         if control.cancel.load(Ordering::Relaxed) {
             return None;
         }
         let r = run(controller, scenario, &plant, &models, seed, record);
         control.done.fetch_add(1, Ordering::Relaxed);
-        Some(SeedResult { seed, metrics: r.metrics, success: r.success, failed_step: r.failed_step, message: r.message, trajectory: r.trajectory })
+        Some(SeedResult {
+            seed,
+            metrics: r.metrics,
+            success: r.success,
+            failed_step: r.failed_step,
+            message: r.message,
+            trajectory: r.trajectory,
+        })
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(n_threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Error::parameter("n_threads", e.to_string()))?;
-    let rows: Vec<Option<SeedResult>> = pool.install(|| seeds.par_iter().with_min_len(1).map(one).collect());
+    let rows: Vec<Option<SeedResult>> =
+        pool.install(|| seeds.par_iter().with_min_len(1).map(one).collect());
     rows.into_iter()
         .collect::<Option<Vec<_>>>()
         .ok_or_else(|| Error::parameter("cancelled", "the batch was cancelled"))
@@ -86,27 +94,47 @@ mod tests {
             r#"{"kind": "sinusoids", "terms": [[{"amplitude": 1.0, "omega": 0.05}], [{"amplitude": 1.0, "omega": 0.05, "phase": 1.5707963267948966}]]}"#,
         )
         .unwrap();
-        Scenario::from_json(&format!(r#"{{"reference": {}, "duration": 3.0, "torque_noise_sigma": 1.0}}"#, serde_json::to_string(&reference).unwrap())).unwrap()
+        Scenario::from_json(&format!(
+            r#"{{"reference": {}, "duration": 3.0, "torque_noise_sigma": 1.0}}"#,
+            serde_json::to_string(&reference).unwrap()
+        ))
+        .unwrap()
     }
 
     #[test]
     fn rows_equal_single_runs_for_any_thread_count() {
-        let c = Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
+        let c =
+            Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
         let sc = scenario();
         let seeds: Vec<u64> = (0..12).map(|k| k * 7 + 1).collect();
         let one = monte_carlo(&c, &sc, &seeds, Some(1), false, &BatchControl::default()).unwrap();
         let two = monte_carlo(&c, &sc, &seeds, Some(2), false, &BatchControl::default()).unwrap();
         assert_eq!(one, two);
         for row in &one {
-            assert_eq!(simulate(&c, &sc, row.seed, false).unwrap().metrics, row.metrics);
+            assert_eq!(
+                simulate(&c, &sc, row.seed, false).unwrap().metrics,
+                row.metrics
+            );
         }
-        let recorded = monte_carlo(&c, &sc, &seeds[..2], Some(2), true, &BatchControl::default()).unwrap();
-        assert_eq!(recorded[1].trajectory, simulate(&c, &sc, seeds[1], true).unwrap().trajectory);
+        let recorded = monte_carlo(
+            &c,
+            &sc,
+            &seeds[..2],
+            Some(2),
+            true,
+            &BatchControl::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            recorded[1].trajectory,
+            simulate(&c, &sc, seeds[1], true).unwrap().trajectory
+        );
     }
 
     #[test]
     fn cancellation_stops_the_batch() {
-        let c = Controller::new(Arm2::default(), ControllerConfig::stable(Method::Aditsmc)).unwrap();
+        let c =
+            Controller::new(Arm2::default(), ControllerConfig::stable(Method::Aditsmc)).unwrap();
         let control = BatchControl::default();
         control.cancel.store(true, Ordering::Relaxed);
         let err = monte_carlo(&c, &scenario(), &[1, 2, 3], Some(1), false, &control).unwrap_err();

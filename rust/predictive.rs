@@ -57,13 +57,22 @@ impl PredictiveHorizon {
 
     /// `K_h`, `K_g` for `CB` (eq. 74). Fails if some `l_k P^T P + Y I` is not positive definite,
     /// which happens only for a singular `CB` with `Y = 0`.
-    pub fn gains<const N: usize>(&self, cb: &SMatrix<f64, N, N>, lambda1: f64) -> Result<PredictiveGains<N>> {
+    pub fn gains<const N: usize>(
+        &self,
+        cb: &SMatrix<f64, N, N>,
+        lambda1: f64,
+    ) -> Result<PredictiveGains<N>> {
         let p = cb * lambda1;
         let pt = p.transpose();
         let ptp = pt * p;
         let mut k_h = SMatrix::<f64, N, N>::zeros();
         let mut k_g = SMatrix::<f64, N, N>::zeros();
-        for ((&l, &a), &b) in self.eigenvalues.iter().zip(&self.weight_h).zip(&self.weight_g) {
+        for ((&l, &a), &b) in self
+            .eigenvalues
+            .iter()
+            .zip(&self.weight_h)
+            .zip(&self.weight_g)
+        {
             let mut m = ptp * l;
             for i in 0..N {
                 m[(i, i)] += self.y_weight;
@@ -89,7 +98,12 @@ mod tests {
 
     /// The dense formula `V (Phi^T Phi + Y I)^-1 Phi^T [Psi, Gamma 1]` with explicit blocks,
     /// and the condition number of the matrix it inverts.
-    fn dense(cb: &Matrix2<f64>, lambda1: f64, y: f64, nh: usize) -> (Matrix2<f64>, Matrix2<f64>, f64) {
+    fn dense(
+        cb: &Matrix2<f64>,
+        lambda1: f64,
+        y: f64,
+        nh: usize,
+    ) -> (Matrix2<f64>, Matrix2<f64>, f64) {
         let n = 2;
         let big = n * nh;
         let mut phi = DMatrix::zeros(big, big);
@@ -97,10 +111,14 @@ mod tests {
         let mut psi = DMatrix::zeros(big, n);
         for i in 0..nh {
             for j in 0..=i {
-                phi.view_mut((i * n, j * n), (n, n)).copy_from(&(cb * lambda1));
-                gamma.view_mut((i * n, j * n), (n, n)).copy_from(&(Matrix2::identity() * lambda1));
+                phi.view_mut((i * n, j * n), (n, n))
+                    .copy_from(&(cb * lambda1));
+                gamma
+                    .view_mut((i * n, j * n), (n, n))
+                    .copy_from(&(Matrix2::identity() * lambda1));
             }
-            psi.view_mut((i * n, 0), (n, n)).copy_from(&Matrix2::identity());
+            psi.view_mut((i * n, 0), (n, n))
+                .copy_from(&Matrix2::identity());
         }
         let hess = phi.transpose() * &phi + DMatrix::identity(big, big) * y;
         let sv = hess.clone().singular_values();
@@ -126,13 +144,21 @@ mod tests {
             for &nh in &[1usize, 2, 10, 30] {
                 for &y in &[0.0, 1e-3, 1.0, 4500.0] {
                     let lambda1 = 0.975;
-                    let g = PredictiveHorizon::new(nh, lambda1, y).gains(cb, lambda1).unwrap();
+                    let g = PredictiveHorizon::new(nh, lambda1, y)
+                        .gains(cb, lambda1)
+                        .unwrap();
                     let (kh, kg, cond) = dense(cb, lambda1, y, nh);
                     let tol = 1e-13 * cond;
                     let rel_h = (g.k_h - kh).norm() / kh.norm();
                     let rel_g = (g.k_g - kg).norm() / kg.norm();
-                    assert!(rel_h <= tol, "K_h: N={nh} Y={y} cb={cb} rel {rel_h:e} > {tol:e}");
-                    assert!(rel_g <= tol, "K_g: N={nh} Y={y} cb={cb} rel {rel_g:e} > {tol:e}");
+                    assert!(
+                        rel_h <= tol,
+                        "K_h: N={nh} Y={y} cb={cb} rel {rel_h:e} > {tol:e}"
+                    );
+                    assert!(
+                        rel_g <= tol,
+                        "K_g: N={nh} Y={y} cb={cb} rel {rel_g:e} > {tol:e}"
+                    );
                 }
             }
         }
@@ -141,6 +167,9 @@ mod tests {
     #[test]
     fn singular_cb_without_weight_is_a_model_error() {
         let h = PredictiveHorizon::new(3, 1.0, 0.0);
-        assert!(matches!(h.gains(&Matrix2::zeros(), 1.0), Err(Error::Model { .. })));
+        assert!(matches!(
+            h.gains(&Matrix2::zeros(), 1.0),
+            Err(Error::Model { .. })
+        ));
     }
 }

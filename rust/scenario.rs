@@ -75,7 +75,10 @@ fn check_magnitude(name: &str, value: f64) -> Result<()> {
     if value.abs() <= MAX_MAGNITUDE {
         Ok(())
     } else {
-        Err(Error::parameter(name, format!("magnitude {value:e} exceeds {MAX_MAGNITUDE:e}")))
+        Err(Error::parameter(
+            name,
+            format!("magnitude {value:e} exceeds {MAX_MAGNITUDE:e}"),
+        ))
     }
 }
 
@@ -147,7 +150,10 @@ impl Scenario {
             ));
         }
         if self.n_steps() == 0 {
-            return Err(Error::parameter("duration", format!("duration / Ts = {steps:.3e} rounds to 0 steps; need at least 1")));
+            return Err(Error::parameter(
+                "duration",
+                format!("duration / Ts = {steps:.3e} rounds to 0 steps; need at least 1"),
+            ));
         }
         for (name, v) in [
             ("torque_noise_sigma", self.torque_noise_sigma),
@@ -179,36 +185,58 @@ impl Scenario {
             check_positive(&format!("plant_scale[{name}]"), *factor)?;
         }
         if self.substeps < 1 || self.substeps > 10_000 {
-            return Err(Error::parameter("substeps", format!("must lie in [1, 10000], got {}", self.substeps)));
+            return Err(Error::parameter(
+                "substeps",
+                format!("must lie in [1, 10000], got {}", self.substeps),
+            ));
         }
         if let Some(s) = &self.initial_state {
             check_len("initial_state", s, 2 * n)?;
             check_finite("initial_state", s)?;
             if let Some(x) = s.iter().find(|x| x.abs() > self.divergence_bound) {
-                return Err(Error::parameter("initial_state", format!("{x} lies outside divergence_bound = {}", self.divergence_bound)));
+                return Err(Error::parameter(
+                    "initial_state",
+                    format!(
+                        "{x} lies outside divergence_bound = {}",
+                        self.divergence_bound
+                    ),
+                ));
             }
         }
         let mut disturbance = vec![0.0; n];
         if let Some(d) = &self.constant_disturbance {
             check_len("constant_disturbance", d, n)?;
             check_finite("constant_disturbance", d)?;
-            disturbance.iter_mut().zip(d).for_each(|(sum, x)| *sum += x.abs());
+            disturbance
+                .iter_mut()
+                .zip(d)
+                .for_each(|(sum, x)| *sum += x.abs());
         }
         for d in &self.sinusoidal_disturbances {
             if d.joint >= n {
-                return Err(Error::parameter("sinusoidal_disturbances", format!("joint {} out of range 0..{n}", d.joint)));
+                return Err(Error::parameter(
+                    "sinusoidal_disturbances",
+                    format!("joint {} out of range 0..{n}", d.joint),
+                ));
             }
             check_finite("sinusoidal_disturbances", &[d.amplitude, d.omega, d.phase])?;
             argument("sinusoidal_disturbances", d.omega, d.phase)?;
             disturbance[d.joint] += d.amplitude.abs();
         }
         for sum in disturbance {
-            check_magnitude("constant_disturbance + sinusoidal_disturbances (sum of |amplitudes|)", sum)?;
+            check_magnitude(
+                "constant_disturbance + sinusoidal_disturbances (sum of |amplitudes|)",
+                sum,
+            )?;
         }
         match &self.reference {
             Reference::Sinusoids { offset, terms } => {
                 if terms.len() != n {
-                    return Err(Error::shape("reference.terms", format!("{n} joints"), format!("{} joints", terms.len())));
+                    return Err(Error::shape(
+                        "reference.terms",
+                        format!("{n} joints"),
+                        format!("{} joints", terms.len()),
+                    ));
                 }
                 if !offset.is_empty() {
                     check_len("reference.offset", offset, n)?;
@@ -230,7 +258,11 @@ impl Scenario {
                 let need = self.n_steps() + 1;
                 for (name, rows) in [("reference.q", q), ("reference.dq", dq)] {
                     if rows.len() < need {
-                        return Err(Error::shape(name, format!("at least ({need}, {n}) (n_steps + 1 rows)"), format!("({}, ...)", rows.len())));
+                        return Err(Error::shape(
+                            name,
+                            format!("at least ({need}, {n}) (n_steps + 1 rows)"),
+                            format!("({}, ...)", rows.len()),
+                        ));
                     }
                     for row in rows {
                         check_len(name, row, n)?;
@@ -262,16 +294,20 @@ impl Scenario {
                 }
                 r
             }
-            Reference::Sampled { q, dq } => {
-                State::new(SVector::from_column_slice(&q[k]), SVector::from_column_slice(&dq[k]))
-            }
+            Reference::Sampled { q, dq } => State::new(
+                SVector::from_column_slice(&q[k]),
+                SVector::from_column_slice(&dq[k]),
+            ),
         }
     }
 
     /// The deterministic part of the disturbance at step `k` (N m).
     pub fn deterministic_disturbance<const N: usize>(&self, k: usize) -> SVector<f64, N> {
         let t = k as f64 * self.ts;
-        let mut d = self.constant_disturbance.as_ref().map_or(SVector::zeros(), |c| SVector::from_column_slice(c));
+        let mut d = self
+            .constant_disturbance
+            .as_ref()
+            .map_or(SVector::zeros(), |c| SVector::from_column_slice(c));
         for s in &self.sinusoidal_disturbances {
             d[s.joint] += s.amplitude * (s.omega * t + s.phase).sin();
         }
@@ -281,7 +317,10 @@ impl Scenario {
     /// The initial state (on the reference unless given).
     pub fn initial<const N: usize>(&self) -> State<N> {
         match &self.initial_state {
-            Some(s) => State::new(SVector::from_column_slice(&s[..N]), SVector::from_column_slice(&s[N..])),
+            Some(s) => State::new(
+                SVector::from_column_slice(&s[..N]),
+                SVector::from_column_slice(&s[N..]),
+            ),
             None => self.reference_at(0),
         }
     }

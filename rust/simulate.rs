@@ -5,6 +5,7 @@ use nalgebra::SVector;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 use std::sync::Arc;
 
 use crate::config::ModelMode;
@@ -58,20 +59,37 @@ pub struct RunResult {
 pub type ReferenceModels<const N: usize> = Option<Arc<Vec<PreparedModel<N>>>>;
 
 /// Checks that controller and scenario fit together and builds what all seeds share.
-pub fn prepare<P: Plant<N>, const N: usize>(controller: &Controller<P, N>, scenario: &Scenario) -> Result<(P, ReferenceModels<N>)>
+///
+/// The models along the reference are computed in parallel on `pool` (each is a pure function of
+/// its reference sample and they are collected in order, so the result is the same on any number
+/// of threads). Never rayon's global pool: it does not survive a `fork` (Python's
+/// multiprocessing), a pool of the caller's does.
+pub fn prepare<P: Plant<N>, const N: usize>(
+    controller: &Controller<P, N>,
+    scenario: &Scenario,
+    pool: &rayon::ThreadPool,
+) -> Result<(P, ReferenceModels<N>)>
 where
     Joints<N>: Discretize<N>,
 {
     scenario.validate(N)?;
     let ts = controller.config().ts;
     if (ts - scenario.ts).abs() > 1e-12 * ts {
-        return Err(Error::parameter("Ts", format!("controller Ts = {ts} differs from scenario Ts = {}", scenario.ts)));
+        return Err(Error::parameter(
+            "Ts",
+            format!(
+                "controller Ts = {ts} differs from scenario Ts = {}",
+                scenario.ts
+            ),
+        ));
     }
     let plant = controller.plant().scaled(&scenario.plant_scale)?;
     let models = match controller.config().model {
         ModelMode::Reference => {
             let n = scenario.n_steps();
-            let models = (0..n)
+            let models = pool.install(|| {
+                (0..n)
+                .into_par_iter()
                 .map(|k| {
                     controller.reference_model(&scenario.reference_at::<N>(k).q).map_err(|e| match e {
                         Error::Parameter { name, message } => Error::parameter(
@@ -82,6 +100,10 @@ where
                         other => other,
                     })
                 })
+                .collect::<Vec<_>>()
+            })
+                .into_iter()
+                // Sequentially, so that the error reported is the first step's, every time.
                 .collect::<Result<Vec<_>>>()?;
             Some(Arc::new(models))
         }
@@ -131,10 +153,12 @@ where
         // Draw order per step: sensor noise on q, on q' (when enabled), then torque noise.
         let mut measured = s;
         if scenario.sensor_noise_q > 0.0 {
-            measured.q += SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_q * normal(&mut rng));
+            measured.q +=
+                SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_q * normal(&mut rng));
         }
         if scenario.sensor_noise_dq > 0.0 {
-            measured.dq += SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_dq * normal(&mut rng));
+            measured.dq +=
+                SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_dq * normal(&mut rng));
         }
         let out = match models {
             Some(m) => ctrl.step_with_model(&measured, &r, &r_next, &m[k]),
@@ -153,11 +177,22 @@ where
         }
         let next = plant.step(&s, &(out.tau + d), ts, scenario.substeps);
         if !next.is_finite() || next.max_abs() > scenario.divergence_bound {
-            failure = Some((k, format!("diverged at step {k} (t = {:.2} s): |state| left the bound {}", k as f64 * ts, scenario.divergence_bound)));
+            failure = Some((
+                k,
+                format!(
+                    "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
+                    k as f64 * ts,
+                    scenario.divergence_bound
+                ),
+            ));
             break;
         }
         let e = s.q - r.q;
-        acc.push(&e, &out.tau, k as f64 * ts >= scenario.settling_time - 1e-12);
+        acc.push(
+            &e,
+            &out.tau,
+            k as f64 * ts >= scenario.settling_time - 1e-12,
+        );
         if let Some(t) = traj.as_mut() {
             t.q.extend(next.q.iter());
             t.dq.extend(next.dq.iter());
@@ -173,14 +208,34 @@ where
         None => (true, format!("completed {n_steps} steps"), None),
         Some((k, m)) => (false, m, Some(k)),
     };
-    RunResult { metrics: acc.finish(), success, message, failed_step, trajectory: traj }
+    RunResult {
+        metrics: acc.finish(),
+        success,
+        message,
+        failed_step,
+        trajectory: traj,
+    }
 }
 
 /// `prepare` then `run`: one simulation of `scenario` with `seed`.
-pub fn simulate<P: Plant<N>, const N: usize>(controller: &Controller<P, N>, scenario: &Scenario, seed: u64, record: bool) -> Result<RunResult>
+pub fn simulate<P: Plant<N>, const N: usize>(
+    controller: &Controller<P, N>,
+    scenario: &Scenario,
+    seed: u64,
+    record: bool,
+) -> Result<RunResult>
 where
     Joints<N>: Discretize<N>,
 {
-    let (plant, models) = prepare(controller, scenario)?;
+    let pool = thread_pool(None)?;
+    let (plant, models) = prepare(controller, scenario, &pool)?;
     Ok(run(controller, scenario, &plant, &models, seed, record))
+}
+
+/// A pool of `n_threads` threads (`None`: one per core) owned by the caller.
+pub fn thread_pool(n_threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n_threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::parameter("n_threads", e.to_string()))
 }

@@ -21,13 +21,21 @@ pub struct SurfaceParams {
 impl SurfaceParams {
     /// `h(t) = lambda1 e(t) + lambda2 F(t-1)` (eq. 10).
     #[inline]
-    pub fn surface<const N: usize>(&self, e: &SVector<f64, N>, f_prev: &SVector<f64, N>) -> SVector<f64, N> {
+    pub fn surface<const N: usize>(
+        &self,
+        e: &SVector<f64, N>,
+        f_prev: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
         e * self.lambda1 + f_prev * self.lambda2
     }
 
     /// `F(t) = F(t-1) + integral_scale sig(e(t))^alpha` (eq. 11).
     #[inline]
-    pub fn integrate<const N: usize>(&self, e: &SVector<f64, N>, f_prev: &SVector<f64, N>) -> SVector<f64, N> {
+    pub fn integrate<const N: usize>(
+        &self,
+        e: &SVector<f64, N>,
+        f_prev: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
         f_prev + e.map(|x| self.integral_scale * sig_pow(x, self.alpha))
     }
 }
@@ -46,7 +54,12 @@ mod tests {
 
     #[test]
     fn hand_computed_surface_step() {
-        let p = SurfaceParams { lambda1: 0.975, lambda2: 1.247, alpha: 15.0 / 21.0, integral_scale: 1.0 };
+        let p = SurfaceParams {
+            lambda1: 0.975,
+            lambda2: 1.247,
+            alpha: 15.0 / 21.0,
+            integral_scale: 1.0,
+        };
         let e = Vector2::new(0.01, -0.02);
         let f_prev = Vector2::new(0.1, 0.2);
         let h = p.surface(&e, &f_prev);

@@ -11,11 +11,18 @@ use proptest::prelude::*;
 use std::sync::Mutex;
 
 fn cases(default: u32) -> u32 {
-    std::env::var("FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    std::env::var("FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }
 
 fn config(default: u32) -> ProptestConfig {
-    ProptestConfig { cases: cases(default), failure_persistence: None, ..ProptestConfig::default() }
+    ProptestConfig {
+        cases: cases(default),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
 }
 
 /// Per target: cases, cases accepted, and the `ok` / `err` counts of `targets::Outcome`.
@@ -61,6 +68,11 @@ proptest! {
 #[test]
 fn zz_report() {
     report(0, "controller_step", "steps succeeded", "steps refused");
-    report(1, "closed_loop", "runs succeeded", "runs failed (diverged or refused mid-run)");
+    report(
+        1,
+        "closed_loop",
+        "runs succeeded",
+        "runs failed (diverged or refused mid-run)",
+    );
     report(2, "zoh", "discretised", "refused");
 }

@@ -16,7 +16,7 @@ use std::cell::Cell;
 
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
 use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
-use ditsmpc::simulate::{prepare, run};
+use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{Arm2, Controller, State};
 use nalgebra::Vector2;
 
@@ -84,10 +84,22 @@ const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
 /// and deterministic disturbances so that every per-step branch of `run` is taken.
 fn scenario(duration: f64, extras: bool) -> Scenario {
     let terms = vec![
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: 0.0,
+        }],
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega: 0.05,
+            phase: std::f64::consts::FRAC_PI_2,
+        }],
     ];
-    let reference = serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).expect("reference");
+    let reference = serde_json::to_string(&Reference::Sinusoids {
+        offset: vec![],
+        terms,
+    })
+    .expect("reference");
     let extra = if extras {
         r#", "sensor_noise_q": 1e-5, "sensor_noise_dq": 1e-4, "constant_disturbance": [0.1, -0.1],
             "sinusoidal_disturbances": [{"joint": 0, "amplitude": 0.2, "omega": 1.0}, {"joint": 1, "amplitude": 0.1, "omega": 2.0, "phase": 0.5}]"#
@@ -102,14 +114,25 @@ fn scenario(duration: f64, extras: bool) -> Scenario {
 
 fn controller(method: Method, model: ModelMode) -> Controller<Arm2, 2> {
     let q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
-    Controller::new(Arm2::default(), ControllerConfig { model, q0, ..ControllerConfig::stable(method) }).expect("controller")
+    Controller::new(
+        Arm2::default(),
+        ControllerConfig {
+            model,
+            q0,
+            ..ControllerConfig::stable(method)
+        },
+    )
+    .expect("controller")
 }
 
 /// `(s, r, r_next)` near the reference: the reference itself plus a small, varying offset.
 fn inputs(sc: &Scenario, k: usize) -> (State<2>, State<2>, State<2>) {
     let r = sc.reference_at::<2>(k);
     let wobble = 1e-3 * (k as f64 * 0.37).sin();
-    let s = State::new(r.q + Vector2::new(wobble, -wobble), r.dq + Vector2::new(-wobble, 2.0 * wobble));
+    let s = State::new(
+        r.q + Vector2::new(wobble, -wobble),
+        r.dq + Vector2::new(-wobble, 2.0 * wobble),
+    );
     (s, r, sc.reference_at::<2>(k + 1))
 }
 
@@ -123,14 +146,24 @@ fn controller_step_does_not_allocate() {
         for method in LAWS {
             let mut ctrl = controller(method, model);
             // Also without `q0`: the fixed model is then made at the first step.
-            let mut lazy = Controller::new(Arm2::default(), ControllerConfig { model, ..ControllerConfig::stable(method) }).expect("controller");
+            let mut lazy = Controller::new(
+                Arm2::default(),
+                ControllerConfig {
+                    model,
+                    ..ControllerConfig::stable(method)
+                },
+            )
+            .expect("controller");
             let (n, ()) = allocations(|| {
                 for (s, r, rn) in &data {
                     ctrl.step(s, r, rn).expect("step");
                     lazy.step(s, r, rn).expect("step");
                 }
             });
-            assert_eq!(n, 0, "{method:?}, model {model:?}: {n} allocations in {steps} steps");
+            assert_eq!(
+                n, 0,
+                "{method:?}, model {model:?}: {n} allocations in {steps} steps"
+            );
             assert_eq!(ctrl.memory().steps, steps as u64);
         }
     }
@@ -141,7 +174,11 @@ fn measured_model_every_k_steps_does_not_allocate() {
     let sc = scenario(10.0, false);
     let data: Vec<_> = (0..300).map(|k| inputs(&sc, k)).collect();
     for method in LAWS {
-        let config = ControllerConfig { model: ModelMode::Measured, relinearize_every: 7, ..ControllerConfig::stable(method) };
+        let config = ControllerConfig {
+            model: ModelMode::Measured,
+            relinearize_every: 7,
+            ..ControllerConfig::stable(method)
+        };
         let mut ctrl = Controller::new(Arm2::default(), config).expect("controller");
         let (n, ()) = allocations(|| {
             for (s, r, rn) in &data {
@@ -154,7 +191,7 @@ fn measured_model_every_k_steps_does_not_allocate() {
 
 /// Allocations of one `run` (models prepared beforehand, as `simulate` and `monte_carlo` do).
 fn run_allocations(ctrl: &Controller<Arm2, 2>, sc: &Scenario, record: bool) -> u64 {
-    let (plant, models) = prepare(ctrl, sc).expect("prepare");
+    let (plant, models) = prepare(ctrl, sc, &thread_pool(None).expect("pool")).expect("prepare");
     let (n, res) = allocations(|| run(ctrl, sc, &plant, &models, 7, record));
     assert!(res.success, "{}", res.message);
     assert_eq!(res.metrics.steps, sc.n_steps());
@@ -169,14 +206,21 @@ fn closed_loop_allocates_per_run_not_per_step() {
                 let ctrl = controller(method, model);
                 for record in [false, true] {
                     // 100, 500 and 2,000 steps.
-                    let counts: Vec<u64> = [1.0, 5.0, 20.0].iter().map(|&d| run_allocations(&ctrl, &scenario(d, extras), record)).collect();
+                    let counts: Vec<u64> = [1.0, 5.0, 20.0]
+                        .iter()
+                        .map(|&d| run_allocations(&ctrl, &scenario(d, extras), record))
+                        .collect();
                     assert!(
                         counts.iter().all(|&c| c == counts[0]),
                         "{method:?}, model {model:?}, record {record}, extras {extras}: allocations per run {counts:?} grow with the steps"
                     );
                     if !record {
                         // The controller clone (horizon Vecs) and the message: a handful.
-                        assert!(counts[0] <= 8, "{method:?}, model {model:?}: {} allocations per run", counts[0]);
+                        assert!(
+                            counts[0] <= 8,
+                            "{method:?}, model {model:?}: {} allocations per run",
+                            counts[0]
+                        );
                     }
                 }
             }

@@ -125,11 +125,24 @@ impl<'a> Bytes<'a> {
 /// A configuration with every field possibly hostile.
 pub fn config(b: &mut Bytes<'_>) -> ControllerConfig {
     let method = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc][usize::from(b.byte() % 3)];
-    let base = if b.one_in(2) { ControllerConfig::stable(method) } else { ControllerConfig::paper(method) };
+    let base = if b.one_in(2) {
+        ControllerConfig::stable(method)
+    } else {
+        ControllerConfig::paper(method)
+    };
     let mut c = base.clone();
-    c.model = [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured][usize::from(b.byte() % 3)];
-    c.measured_torque = if b.one_in(2) { LinearizationTorque::Previous } else { LinearizationTorque::Gravity };
-    c.switching = if b.one_in(2) { Switching::Constant } else { Switching::Reaching };
+    c.model =
+        [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured][usize::from(b.byte() % 3)];
+    c.measured_torque = if b.one_in(2) {
+        LinearizationTorque::Previous
+    } else {
+        LinearizationTorque::Gravity
+    };
+    c.switching = if b.one_in(2) {
+        Switching::Constant
+    } else {
+        Switching::Reaching
+    };
     // Each field: kept (most often) or replaced by a hostile value.
     let mask = b.u64();
     let mask2 = b.u64();
@@ -182,7 +195,9 @@ pub fn config(b: &mut Bytes<'_>) -> ControllerConfig {
         c.q0 = b.opt_list(1.0);
     }
     if on(15) {
-        c.tau_max = b.opt_list(50.0).map(|v| v.into_iter().map(f64::abs).collect());
+        c.tau_max = b
+            .opt_list(50.0)
+            .map(|v| v.into_iter().map(f64::abs).collect());
     }
     if on(16) {
         c.d_init = b.opt_list(1e-3);
@@ -197,7 +212,15 @@ pub fn config(b: &mut Bytes<'_>) -> ControllerConfig {
 pub fn plant(b: &mut Bytes<'_>) -> Option<Arm2> {
     if b.one_in(4) {
         let d = Arm2::default();
-        Arm2::new(b.real(d.v), b.real(d.q01), b.real(d.q02), b.real(d.g), b.real(d.g1), b.real(d.g2)).ok()
+        Arm2::new(
+            b.real(d.v),
+            b.real(d.q01),
+            b.real(d.q02),
+            b.real(d.g),
+            b.real(d.g1),
+            b.real(d.g2),
+        )
+        .ok()
     } else {
         Some(Arm2::default())
     }
@@ -218,10 +241,27 @@ pub fn controller(b: &mut Bytes<'_>) -> Option<Controller<Arm2, 2>> {
     let arm = plant(b)?;
     let cfg = config(b);
     if b.one_in(6) {
-        let a: Vec<f64> = (0..16).map(|k| if k % 5 == 0 { b.real(1.0) } else { b.real(0.01) }).collect();
+        let a: Vec<f64> = (0..16)
+            .map(|k| {
+                if k % 5 == 0 {
+                    b.real(1.0)
+                } else {
+                    b.real(0.01)
+                }
+            })
+            .collect();
         let bm: Vec<f64> = (0..8).map(|_| b.real(1e-4)).collect();
         let len_a = if b.one_in(16) { 15 } else { 16 };
-        Controller::from_model(arm, &a[..len_a], &bm, ControllerConfig { model: ModelMode::Fixed, ..cfg }).ok()
+        Controller::from_model(
+            arm,
+            &a[..len_a],
+            &bm,
+            ControllerConfig {
+                model: ModelMode::Fixed,
+                ..cfg
+            },
+        )
+        .ok()
     } else {
         Controller::new(arm, cfg).ok()
     }
@@ -242,7 +282,9 @@ pub struct Outcome {
 pub fn controller_step(data: &[u8]) -> Outcome {
     let mut out = Outcome::default();
     let mut b = Bytes::new(data);
-    let Some(mut c) = controller(&mut b) else { return out };
+    let Some(mut c) = controller(&mut b) else {
+        return out;
+    };
     out.accepted = true;
     let fresh = c.clone();
     let steps = b.byte() % 24;
@@ -255,13 +297,24 @@ pub fn controller_step(data: &[u8]) -> Outcome {
         } else {
             s.q += b.vec2(1e-3);
         }
-        let r_next = if b.one_in(8) { b.state() } else { State::new(r.q + r.dq * 0.01, r.dq) };
+        let r_next = if b.one_in(8) {
+            b.state()
+        } else {
+            State::new(r.q + r.dq * 0.01, r.dq)
+        };
         let before = c.clone();
         match c.step(&s, &r, &r_next) {
             Ok(step) => {
-                assert!(finite(&step.tau) && finite(&step.h) && finite(&step.e), "non-finite output {step:?}");
+                assert!(
+                    finite(&step.tau) && finite(&step.h) && finite(&step.e),
+                    "non-finite output {step:?}"
+                );
                 assert_eq!(c.memory().steps, before.memory().steps + 1);
-                assert!(memory_is_finite(&c), "non-finite memory after a successful step: {:?}", c.memory());
+                assert!(
+                    memory_is_finite(&c),
+                    "non-finite memory after a successful step: {:?}",
+                    c.memory()
+                );
                 out.ok += 1;
             }
             Err(_) => {
@@ -273,14 +326,27 @@ pub fn controller_step(data: &[u8]) -> Outcome {
     }
     let q = if b.one_in(2) { Some(b.vec2(1.0)) } else { None };
     if let Ok(d) = c.diagnostics(q.as_ref()) {
-        assert!(d.condition.is_finite() && d.condition >= 1.0 - 1e-9, "condition {}", d.condition);
-        assert!(d.cb.iter().chain(&d.k_h).chain(&d.k_g).all(|v| v.is_finite()));
-        assert!(d.zero_dynamics.iter().all(|z| z.re.is_finite() && z.im.is_finite()));
+        assert!(
+            d.condition.is_finite() && d.condition >= 1.0 - 1e-9,
+            "condition {}",
+            d.condition
+        );
+        assert!(d
+            .cb
+            .iter()
+            .chain(&d.k_h)
+            .chain(&d.k_g)
+            .all(|v| v.is_finite()));
+        assert!(d
+            .zero_dynamics
+            .iter()
+            .all(|z| z.re.is_finite() && z.im.is_finite()));
     }
     if let Ok(text) = serde_json::to_string(&c) {
         // A configuration with an infinite torque limit does not survive JSON (null): skipped.
         if let Ok(mut back) = serde_json::from_str::<Controller<Arm2, 2>>(&text) {
-            back.restore().expect("a serialised valid controller restores");
+            back.restore()
+                .expect("a serialised valid controller restores");
             assert!(back == c, "serde round trip changed the controller");
         }
         // Truncated or altered text: an error, never a panic.
@@ -290,27 +356,46 @@ pub fn controller_step(data: &[u8]) -> Outcome {
         }
     }
     c.reset();
-    assert_eq!(c.memory(), fresh.memory(), "reset does not give back a fresh memory");
+    assert_eq!(
+        c.memory(),
+        fresh.memory(),
+        "reset does not give back a fresh memory"
+    );
     out
 }
 
 /// A scenario from bytes: hostile periods, durations (most runs under 120 steps, some far over
 /// the limit), noise, disturbances, plant mismatch, initial states and sampled references.
-fn list(b: &mut Bytes<'_>, x: &dyn Fn(&mut Bytes<'_>, f64) -> f64, len: usize, typical: f64) -> Vec<f64> {
+fn list(
+    b: &mut Bytes<'_>,
+    x: &dyn Fn(&mut Bytes<'_>, f64) -> f64,
+    len: usize,
+    typical: f64,
+) -> Vec<f64> {
     (0..len).map(|_| x(b, typical)).collect()
 }
 
 pub fn scenario(b: &mut Bytes<'_>) -> Scenario {
     // One case in four is hostile throughout; the others have a hostile value now and then.
     let hostile = b.one_in(4);
-    let x = |b: &mut Bytes<'_>, typical: f64| if hostile { b.real(typical) } else { b.mild(typical) };
+    let x = |b: &mut Bytes<'_>, typical: f64| {
+        if hostile {
+            b.real(typical)
+        } else {
+            b.mild(typical)
+        }
+    };
     let ts = if b.one_in(8) { b.real(0.01) } else { 0.01 };
     let duration = match b.byte() % 16 {
         0 => x(b, 1.0),
         1 => [1e300, 2e7 * ts, 0.3 * ts, f64::NAN, -1.0][usize::from(b.byte()) % 5],
         _ => ts * f64::from(1 + b.byte() % 120),
     };
-    let joints = if b.one_in(16) { usize::from(b.byte() % 4) } else { 2 };
+    let joints = if b.one_in(16) {
+        usize::from(b.byte() % 4)
+    } else {
+        2
+    };
     let reference = if b.one_in(6) {
         let rows = usize::from(b.byte());
         let width = if b.one_in(16) { 3 } else { 2 };
@@ -321,11 +406,19 @@ pub fn scenario(b: &mut Bytes<'_>) -> Scenario {
         let terms = (0..joints)
             .map(|_| {
                 (0..b.byte() % 3)
-                    .map(|_| Sinusoid { amplitude: x(b, 1.0), omega: x(b, 0.05), phase: x(b, 1.0) })
+                    .map(|_| Sinusoid {
+                        amplitude: x(b, 1.0),
+                        omega: x(b, 0.05),
+                        phase: x(b, 1.0),
+                    })
                     .collect()
             })
             .collect();
-        let offset = if b.one_in(4) { list(b, &x, joints, 0.5) } else { Vec::new() };
+        let offset = if b.one_in(4) {
+            list(b, &x, joints, 0.5)
+        } else {
+            Vec::new()
+        };
         Reference::Sinusoids { offset, terms }
     };
     let mut plant_scale = BTreeMap::new();
@@ -334,7 +427,12 @@ pub fn scenario(b: &mut Bytes<'_>) -> Scenario {
         plant_scale.insert(name.to_string(), x(b, 1.0));
     }
     let sinusoidal_disturbances = (0..b.byte() % 2)
-        .map(|_| SinusoidalDisturbance { joint: b.count(0, 1), amplitude: x(b, 1.0), omega: x(b, 1.0), phase: x(b, 1.0) })
+        .map(|_| SinusoidalDisturbance {
+            joint: b.count(0, 1),
+            amplitude: x(b, 1.0),
+            omega: x(b, 1.0),
+            phase: x(b, 1.0),
+        })
         .collect();
     Scenario {
         name: String::new(),
@@ -365,7 +463,9 @@ pub fn scenario(b: &mut Bytes<'_>) -> Scenario {
 }
 
 fn same(a: &Metrics, b: &Metrics) -> bool {
-    let bits = |m: &Metrics| [m.mse, m.iafv, m.max_abs_error, m.rms_torque, m.chattering].map(f64::to_bits);
+    let bits = |m: &Metrics| {
+        [m.mse, m.iafv, m.max_abs_error, m.rms_torque, m.chattering].map(f64::to_bits)
+    };
     bits(a) == bits(b) && a.steps == b.steps
 }
 
@@ -374,7 +474,9 @@ pub fn closed_loop(data: &[u8]) -> Outcome {
     let mut out = Outcome::default();
     let mut b = Bytes::new(data);
     let sc = scenario(&mut b);
-    let Some(mut c) = controller(&mut b) else { return out };
+    let Some(mut c) = controller(&mut b) else {
+        return out;
+    };
     if !b.one_in(8) {
         // Usually the controller's period matches (else the run is refused, which is tested too).
         let mut cfg = c.config().clone();
@@ -386,7 +488,9 @@ pub fn closed_loop(data: &[u8]) -> Outcome {
     }
     let seed = b.u64();
     let before = c.clone();
-    let Ok(res) = simulate(&c, &sc, seed, true) else { return out };
+    let Ok(res) = simulate(&c, &sc, seed, true) else {
+        return out;
+    };
     out.accepted = true;
     assert!(c == before, "simulate changed the controller");
     let t = res.trajectory.as_ref().expect("recorded");
@@ -398,7 +502,15 @@ pub fn closed_loop(data: &[u8]) -> Outcome {
     assert_eq!(t.q.len(), 2 * (k + 1));
     assert_eq!(t.dq.len(), 2 * (k + 1));
     assert_eq!(res.metrics.steps, k);
-    assert!(t.q.iter().chain(&t.dq).chain(&t.tau).chain(&t.d).chain(&t.e).chain(&t.h).all(|v| v.is_finite()));
+    assert!(t
+        .q
+        .iter()
+        .chain(&t.dq)
+        .chain(&t.tau)
+        .chain(&t.d)
+        .chain(&t.e)
+        .chain(&t.h)
+        .all(|v| v.is_finite()));
     if res.success {
         assert_eq!(k, sc.n_steps());
         assert_eq!(res.failed_step, None);
@@ -412,9 +524,19 @@ pub fn closed_loop(data: &[u8]) -> Outcome {
         let again = simulate(&c, &sc, seed, false).expect("the same inputs are accepted again");
         assert!(same(&again.metrics, &res.metrics), "a second run differs");
         let seeds = [seed, seed.wrapping_add(1)];
-        let rows = monte_carlo(&c, &sc, &seeds, Some(1 + usize::from(b.byte() % 2)), false, &BatchControl::default())
-            .expect("monte_carlo accepts what simulate accepts");
-        assert!(same(&rows[0].metrics, &res.metrics), "monte_carlo row differs from simulate");
+        let rows = monte_carlo(
+            &c,
+            &sc,
+            &seeds,
+            Some(1 + usize::from(b.byte() % 2)),
+            false,
+            &BatchControl::default(),
+        )
+        .expect("monte_carlo accepts what simulate accepts");
+        assert!(
+            same(&rows[0].metrics, &res.metrics),
+            "monte_carlo row differs from simulate"
+        );
         assert_eq!(rows[0].success, res.success);
         assert_eq!(rows[0].failed_step, res.failed_step);
     }
@@ -432,9 +554,20 @@ pub fn zoh_target(data: &[u8]) -> Outcome {
     let ts = b.real(0.01);
     match zoh(&al, &bl, ts) {
         Ok((a, bd)) => {
-            assert!(a.iter().chain(bd.iter()).all(|v| v.is_finite()), "zoh returned a non-finite model");
-            Outcome { accepted: true, ok: 1, err: 0 }
+            assert!(
+                a.iter().chain(bd.iter()).all(|v| v.is_finite()),
+                "zoh returned a non-finite model"
+            );
+            Outcome {
+                accepted: true,
+                ok: 1,
+                err: 0,
+            }
         }
-        Err(_) => Outcome { accepted: true, ok: 0, err: 1 },
+        Err(_) => Outcome {
+            accepted: true,
+            ok: 0,
+            err: 1,
+        },
     }
 }

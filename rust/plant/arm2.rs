@@ -52,10 +52,21 @@ impl Arm2 {
         if v * q01 <= q02 * q02 {
             return Err(Error::parameter(
                 "v",
-                format!("v * q01 must exceed q02^2 for a positive definite mass matrix (got {} <= {})", v * q01, q02 * q02),
+                format!(
+                    "v * q01 must exceed q02^2 for a positive definite mass matrix (got {} <= {})",
+                    v * q01,
+                    q02 * q02
+                ),
             ));
         }
-        Ok(Self { v, q01, q02, g, g1, g2 })
+        Ok(Self {
+            v,
+            q01,
+            q02,
+            g,
+            g1,
+            g2,
+        })
     }
 
     fn values(&self) -> [f64; 6] {
@@ -130,7 +141,10 @@ impl Plant<2> for Arm2 {
 
         // c(q, q') = C q' = [-b s2 (2 q1' q2' + q2'^2), b s2 q1'^2]
         let dm_dq2 = Matrix2::new(-2.0 * b * s2, -b * s2, -b * s2, 0.0);
-        let dc_dq2 = Vector2::new(-b * c2 * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]), b * c2 * dq[0] * dq[0]);
+        let dc_dq2 = Vector2::new(
+            -b * c2 * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]),
+            b * c2 * dq[0] * dq[0],
+        );
         let dc_ddq = Matrix2::new(
             -2.0 * b * s2 * dq[1],
             -2.0 * b * s2 * (dq[0] + dq[1]),
@@ -159,7 +173,10 @@ impl Plant<2> for Arm2 {
             let Some(i) = Self::PARAMETERS.iter().position(|p| p == name) else {
                 return Err(Error::parameter(
                     name_key,
-                    format!("unknown Arm2 parameter; expected one of {:?}", Self::PARAMETERS),
+                    format!(
+                        "unknown Arm2 parameter; expected one of {:?}",
+                        Self::PARAMETERS
+                    ),
                 ));
             };
             values[i] *= factor;
@@ -168,4 +185,3 @@ impl Plant<2> for Arm2 {
         Arm2::new(v, q01, q02, g, g1, g2)
     }
 }
-

@@ -56,24 +56,50 @@ pub fn monte_carlo<'py>(
         }
         match worker.join() {
             Ok(r) => r.py(),
-            Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err("a worker thread panicked")),
+            Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "a worker thread panicked",
+            )),
         }
     })?;
     let out = PyDict::new(py);
-    let col = |f: &dyn Fn(&crate::monte_carlo::SeedResult) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    let col = |f: &dyn Fn(&crate::monte_carlo::SeedResult) -> f64| {
+        rows.iter().map(f).collect::<Vec<f64>>()
+    };
     out.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<u64>>())?;
     out.set_item("mse", to_array1(py, col(&|r| r.metrics.mse)))?;
     out.set_item("iafv", to_array1(py, col(&|r| r.metrics.iafv)))?;
-    out.set_item("max_abs_error", to_array1(py, col(&|r| r.metrics.max_abs_error)))?;
+    out.set_item(
+        "max_abs_error",
+        to_array1(py, col(&|r| r.metrics.max_abs_error)),
+    )?;
     out.set_item("rms_torque", to_array1(py, col(&|r| r.metrics.rms_torque)))?;
     out.set_item("chattering", to_array1(py, col(&|r| r.metrics.chattering)))?;
-    out.set_item("steps", rows.iter().map(|r| r.metrics.steps).collect::<Vec<usize>>())?;
-    out.set_item("success", rows.iter().map(|r| r.success).collect::<Vec<bool>>())?;
-    out.set_item("failed_step", rows.iter().map(|r| r.failed_step.map_or(-1, |k| k as i64)).collect::<Vec<i64>>())?;
+    out.set_item(
+        "steps",
+        rows.iter().map(|r| r.metrics.steps).collect::<Vec<usize>>(),
+    )?;
+    out.set_item(
+        "success",
+        rows.iter().map(|r| r.success).collect::<Vec<bool>>(),
+    )?;
+    out.set_item(
+        "failed_step",
+        rows.iter()
+            .map(|r| r.failed_step.map_or(-1, |k| k as i64))
+            .collect::<Vec<i64>>(),
+    )?;
     if record {
         let list = pyo3::types::PyList::empty(py);
         for row in rows.iter_mut() {
-            list.append(run_dict(py, row.success, &row.message, row.failed_step, &row.metrics, row.trajectory.take(), sc.ts)?)?;
+            list.append(run_dict(
+                py,
+                row.success,
+                &row.message,
+                row.failed_step,
+                &row.metrics,
+                row.trajectory.take(),
+                sc.ts,
+            )?)?;
         }
         out.set_item("trajectories", list)?;
     }

@@ -5,7 +5,9 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyComplex, PyDict, PyTuple};
 
-use super::convert::{from_json, matrix, matrix_to_py, string, to_json, to_py, vector, IntoPyResult, ParameterError};
+use super::convert::{
+    from_json, matrix, matrix_to_py, string, to_json, to_py, vector, IntoPyResult, ParameterError,
+};
 use super::plant::PyArm2;
 use crate::config::{ControllerConfig, Method};
 use crate::controller::Controller;
@@ -22,13 +24,17 @@ pub type ArmController = Controller<Arm2, 2>;
 /// Both paths end in the same check (`State::from_slice`: finite values).
 fn state_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<State<2>> {
     use numpy::{PyArrayMethods, PyUntypedArrayMethods};
-    let direct = obj.cast::<PyArray1<f64>>().ok().filter(|a| a.len() == 4).and_then(|a| {
-        let mut v = [0.0; 4];
-        for (i, x) in v.iter_mut().enumerate() {
-            *x = a.get_owned(i)?;
-        }
-        Some(v)
-    });
+    let direct = obj
+        .cast::<PyArray1<f64>>()
+        .ok()
+        .filter(|a| a.len() == 4)
+        .and_then(|a| {
+            let mut v = [0.0; 4];
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = a.get_owned(i)?;
+            }
+            Some(v)
+        });
     match direct {
         Some(v) => State::from_slice(name, &v).py(),
         None => State::from_slice(name, &vector(name, obj, Some(4))?).py(),
@@ -37,17 +43,29 @@ fn state_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<State<2>> {
 
 fn parse_method(method: &Bound<'_, PyAny>) -> PyResult<Method> {
     let method = string("method", method)?;
-    serde_json::from_value(serde_json::Value::String(method.to_lowercase()))
-        .map_err(|_| ParameterError::new_err(format!("method: expected 'ditsmpc', 'aditsmc' or 'ditsmc', got {method:?}")))
+    serde_json::from_value(serde_json::Value::String(method.to_lowercase())).map_err(|_| {
+        ParameterError::new_err(format!(
+            "method: expected 'ditsmpc', 'aditsmc' or 'ditsmc', got {method:?}"
+        ))
+    })
 }
 
 /// `base` with the named overrides applied (serde does the type checks and refuses unknown names).
-fn with_overrides(base: ControllerConfig, overrides: &[(String, Bound<'_, PyAny>)]) -> PyResult<ControllerConfig> {
-    let mut value = serde_json::to_value(&base).map_err(|e| ParameterError::new_err(e.to_string()))?;
-    let known: Vec<String> = value.as_object().map(|o| o.keys().cloned().collect()).unwrap_or_default();
+fn with_overrides(
+    base: ControllerConfig,
+    overrides: &[(String, Bound<'_, PyAny>)],
+) -> PyResult<ControllerConfig> {
+    let mut value =
+        serde_json::to_value(&base).map_err(|e| ParameterError::new_err(e.to_string()))?;
+    let known: Vec<String> = value
+        .as_object()
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default();
     for (name, obj) in overrides {
         if !known.contains(name) || name == "method" {
-            return Err(ParameterError::new_err(format!("{name}: unknown parameter; expected one of {known:?}")));
+            return Err(ParameterError::new_err(format!(
+                "{name}: unknown parameter; expected one of {known:?}"
+            )));
         }
         value[name.as_str()] = to_json(name, obj)?;
     }
@@ -57,7 +75,9 @@ fn with_overrides(base: ControllerConfig, overrides: &[(String, Bound<'_, PyAny>
     })
 }
 
-fn kwargs_pairs<'py>(kwargs: Option<&Bound<'py, PyDict>>) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
+fn kwargs_pairs<'py>(
+    kwargs: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
     let mut out = Vec::new();
     if let Some(k) = kwargs {
         for (key, value) in k.iter() {
@@ -80,7 +100,11 @@ pub fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 
 /// The configuration of a preset (`"paper"` or `"stable"`) for `method`, as a dict.
 #[pyfunction]
-pub fn preset_config<'py>(py: Python<'py>, name: &Bound<'py, PyAny>, method: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+pub fn preset_config<'py>(
+    py: Python<'py>,
+    name: &Bound<'py, PyAny>,
+    method: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
     config_dict(py, &preset(&string("name", name)?, parse_method(method)?)?)
 }
 
@@ -90,7 +114,10 @@ fn plant_arg(plant: Option<&Bound<'_, PyAny>>) -> PyResult<Option<PyArm2>> {
         Some(p) if !p.is_none() => p.extract::<PyArm2>().map(Some).map_err(|_| {
             ParameterError::new_err(format!(
                 "plant: expected a ditsmpc.Arm2 or None, got {}",
-                p.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+                p.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
             ))
         }),
         _ => Ok(None),
@@ -101,7 +128,9 @@ fn preset(name: &str, method: Method) -> PyResult<ControllerConfig> {
     match name {
         "paper" => Ok(ControllerConfig::paper(method)),
         "stable" => Ok(ControllerConfig::stable(method)),
-        _ => Err(ParameterError::new_err(format!("preset: expected 'paper' or 'stable', got {name:?}"))),
+        _ => Err(ParameterError::new_err(format!(
+            "preset: expected 'paper' or 'stable', got {name:?}"
+        ))),
     }
 }
 
@@ -179,23 +208,43 @@ impl PyController {
             ("f_init", f_init),
             ("max_condition", max_condition),
         ];
-        let overrides: Vec<_> = named.into_iter().filter_map(|(k, v)| v.map(|v| (k.to_string(), v))).collect();
-        let base = ControllerConfig { method: parse_method(method)?, ..ControllerConfig::default() };
+        let overrides: Vec<_> = named
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k.to_string(), v)))
+            .collect();
+        let base = ControllerConfig {
+            method: parse_method(method)?,
+            ..ControllerConfig::default()
+        };
         Self::build(plant_arg(plant)?, with_overrides(base, &overrides)?)
     }
 
     /// The paper's preset for `method` (EQUATIONS.md as transcribed), with keyword overrides.
     #[staticmethod]
     #[pyo3(signature = (method, plant=None, **overrides))]
-    fn paper(method: &Bound<'_, PyAny>, plant: Option<&Bound<'_, PyAny>>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Self::build(plant_arg(plant)?, with_overrides(preset("paper", parse_method(method)?)?, &kwargs_pairs(overrides)?)?)
+    fn paper(
+        method: &Bound<'_, PyAny>,
+        plant: Option<&Bound<'_, PyAny>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        Self::build(
+            plant_arg(plant)?,
+            with_overrides(
+                preset("paper", parse_method(method)?)?,
+                &kwargs_pairs(overrides)?,
+            )?,
+        )
     }
 
     /// The stable preset for `method` (the documented deviations that work), with overrides.
     /// Its integral scale is `Ts`: overriding `Ts` alone moves `integral_scale` with it.
     #[staticmethod]
     #[pyo3(signature = (method, plant=None, **overrides))]
-    fn stable(method: &Bound<'_, PyAny>, plant: Option<&Bound<'_, PyAny>>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn stable(
+        method: &Bound<'_, PyAny>,
+        plant: Option<&Bound<'_, PyAny>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let pairs = kwargs_pairs(overrides)?;
         let mut config = with_overrides(preset("stable", parse_method(method)?)?, &pairs)?;
         let named = |key: &str| pairs.iter().any(|(k, _)| k == key);
@@ -209,7 +258,12 @@ impl PyController {
     #[staticmethod]
     #[pyo3(signature = (A, B, method, **overrides))]
     #[allow(non_snake_case)]
-    fn from_model(A: &Bound<'_, PyAny>, B: &Bound<'_, PyAny>, method: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn from_model(
+        A: &Bound<'_, PyAny>,
+        B: &Bound<'_, PyAny>,
+        method: &Bound<'_, PyAny>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let (ra, ca, a) = matrix("A", A)?;
         let (rb, cb, b) = matrix("B", B)?;
         if (ra, ca) != (4, 4) {
@@ -218,20 +272,27 @@ impl PyController {
         if (rb, cb) != (4, 2) {
             return Err(to_py(Error::shape("B", "(4, 2)", format!("({rb}, {cb})"))));
         }
-        let base = ControllerConfig { method: parse_method(method)?, ..ControllerConfig::default() };
+        let base = ControllerConfig {
+            method: parse_method(method)?,
+            ..ControllerConfig::default()
+        };
         let config = with_overrides(base, &kwargs_pairs(overrides)?)?;
         // Row-major from NumPy to the core's column-major.
         let col = |rows: usize, cols: usize, v: &[f64]| -> Vec<f64> {
-            (0..cols).flat_map(|j| (0..rows).map(move |i| v[i * cols + j])).collect()
+            (0..cols)
+                .flat_map(|j| (0..rows).map(move |i| v[i * cols + j]))
+                .collect()
         };
-        let inner = Controller::from_model(Arm2::default(), &col(4, 4, &a), &col(4, 2, &b), config).py()?;
+        let inner =
+            Controller::from_model(Arm2::default(), &col(4, 4, &a), &col(4, 2, &b), config).py()?;
         Ok(Self { inner })
     }
 
     #[staticmethod]
     fn _from_json(text: &Bound<'_, PyAny>) -> PyResult<Self> {
         let text = string("state", text)?;
-        let mut inner: ArmController = serde_json::from_str(&text).map_err(|e| ParameterError::new_err(format!("state: {e}")))?;
+        let mut inner: ArmController = serde_json::from_str(&text)
+            .map_err(|e| ParameterError::new_err(format!("state: {e}")))?;
         inner.restore().py()?;
         Ok(Self { inner })
     }
@@ -273,7 +334,9 @@ impl PyController {
     /// The controller's model of the arm.
     #[getter]
     fn plant(&self) -> PyArm2 {
-        PyArm2 { inner: *self.inner.plant() }
+        PyArm2 {
+            inner: *self.inner.plant(),
+        }
     }
 
     /// Steps taken since construction or the last `reset()`.
@@ -284,10 +347,19 @@ impl PyController {
 
     /// One control step: `s` (4,) measured, `r` and `r_next` (4,) reference samples; torque (2,).
     /// On error the memory is unchanged.
-    fn step<'py>(slf: &Bound<'py, Self>, s: &Bound<'py, PyAny>, r: &Bound<'py, PyAny>, r_next: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn step<'py>(
+        slf: &Bound<'py, Self>,
+        s: &Bound<'py, PyAny>,
+        r: &Bound<'py, PyAny>,
+        r_next: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         // Convert first (that may run Python code), then borrow for the pure-Rust step only, so
         // that under the GIL no other thread can ever find the controller borrowed.
-        let (s, r, rn) = (state_arg("s", s)?, state_arg("r", r)?, state_arg("r_next", r_next)?);
+        let (s, r, rn) = (
+            state_arg("s", s)?,
+            state_arg("r", r)?,
+            state_arg("r_next", r_next)?,
+        );
         let out = slf.borrow_mut().inner.step(&s, &r, &rn).py()?;
         // A NumPy-owned copy: cheaper than handing NumPy a Rust `Vec` to own.
         Ok(PyArray1::from_slice(slf.py(), out.tau.as_slice()))
@@ -301,7 +373,10 @@ impl PyController {
     /// CB, its condition number, the zero-dynamics eigenvalues and the predictive gains of the
     /// user's model (`from_model`), else of the equilibrium model at `q` (default: `q0`, or 0).
     #[pyo3(signature = (q=None))]
-    fn diagnostics<'py>(slf: &Bound<'py, Self>, q: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    fn diagnostics<'py>(
+        slf: &Bound<'py, Self>,
+        q: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let py = slf.py();
         let q = match q {
             Some(q) if !q.is_none() => Some(Vector2::from_column_slice(&vector("q", q, Some(2))?)),
@@ -312,7 +387,11 @@ impl PyController {
         let m2 = |v: &[f64]| matrix_to_py(py, &nalgebra::Matrix2::from_row_slice(v));
         out.set_item("CB", m2(&d.cb)?)?;
         out.set_item("condition", d.condition)?;
-        let zeros: Vec<_> = d.zero_dynamics.iter().map(|z| PyComplex::from_doubles(py, z.re, z.im)).collect();
+        let zeros: Vec<_> = d
+            .zero_dynamics
+            .iter()
+            .map(|z| PyComplex::from_doubles(py, z.re, z.im))
+            .collect();
         out.set_item("zero_dynamics", zeros)?;
         out.set_item("K_h", m2(&d.k_h)?)?;
         out.set_item("K_g", m2(&d.k_g)?)?;
@@ -323,13 +402,21 @@ impl PyController {
 
     fn __repr__(&self) -> String {
         let c = self.inner.config();
-        format!("Controller(method={:?}, model={:?}, kappa={}, integral_scale={}, ...)", c.method.name(), c.model, c.kappa, c.integral_scale)
+        format!(
+            "Controller(method={:?}, model={:?}, kappa={}, integral_scale={}, ...)",
+            c.method.name(),
+            c.model,
+            c.kappa,
+            c.integral_scale
+        )
     }
 }
 
 impl PyController {
     fn build(plant: Option<PyArm2>, config: ControllerConfig) -> PyResult<Self> {
         let arm = plant.map_or(Arm2::default(), |p| p.inner);
-        Ok(Self { inner: Controller::new(arm, config).py()? })
+        Ok(Self {
+            inner: Controller::new(arm, config).py()?,
+        })
     }
 }

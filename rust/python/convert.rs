@@ -8,9 +8,24 @@ use pyo3::prelude::*;
 
 use crate::error::Error;
 
-pyo3::create_exception!(ditsmpc._core, ParameterError, PyValueError, "A parameter or value is out of range, not finite, or of the wrong kind.");
-pyo3::create_exception!(ditsmpc._core, ShapeError, PyValueError, "An array has the wrong shape.");
-pyo3::create_exception!(ditsmpc._core, ModelError, PyValueError, "The linear model is unusable: a singular or badly conditioned C B.");
+pyo3::create_exception!(
+    ditsmpc._core,
+    ParameterError,
+    PyValueError,
+    "A parameter or value is out of range, not finite, or of the wrong kind."
+);
+pyo3::create_exception!(
+    ditsmpc._core,
+    ShapeError,
+    PyValueError,
+    "An array has the wrong shape."
+);
+pyo3::create_exception!(
+    ditsmpc._core,
+    ModelError,
+    PyValueError,
+    "The linear model is unusable: a singular or badly conditioned C B."
+);
 
 /// Maps a core error to its Python exception.
 pub fn to_py(err: Error) -> PyErr {
@@ -39,8 +54,14 @@ impl<T> IntoPyResult<T> for Result<T, Error> {
 const REAL_KINDS: &[u8] = b"iuf";
 
 fn not_real(name: &str, obj: &Bound<'_, PyAny>) -> PyErr {
-    let kind = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
-    ParameterError::new_err(format!("{name}: expected real numbers (int or float, converted to float64), got {kind}"))
+    let kind = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    ParameterError::new_err(format!(
+        "{name}: expected real numbers (int or float, converted to float64), got {kind}"
+    ))
 }
 
 /// Maps an ordinary exception raised while converting `obj` to a `ParameterError`; lets
@@ -60,23 +81,37 @@ fn array_checked(
     obj: &Bound<'_, PyAny>,
     check: impl FnOnce(&[usize]) -> PyResult<()>,
 ) -> PyResult<(Vec<usize>, Vec<f64>)> {
-    use numpy::{PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+    use numpy::{
+        PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+    };
     use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
     let py = obj.py();
     // Fast path: a float64 array.
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
-        let ro = a.try_readonly().map_err(|e| ParameterError::new_err(format!("{name}: {e}")))?;
+        let ro = a
+            .try_readonly()
+            .map_err(|e| ParameterError::new_err(format!("{name}: {e}")))?;
         let view = ro.as_array();
         check(view.shape())?;
         return Ok((view.shape().to_vec(), view.iter().copied().collect()));
     }
     // Fast path: a flat list or tuple of Python floats and ints.
-    let items = obj.cast::<PyList>().map(|l| l.iter().collect::<Vec<_>>()).or_else(|_| obj.cast::<PyTuple>().map(|t| t.iter().collect()));
+    let items = obj
+        .cast::<PyList>()
+        .map(|l| l.iter().collect::<Vec<_>>())
+        .or_else(|_| obj.cast::<PyTuple>().map(|t| t.iter().collect()));
     if let Ok(items) = items {
-        let flat = items.iter().all(|x| x.is_exact_instance_of::<PyFloat>() || (x.is_instance_of::<PyInt>() && !x.is_instance_of::<PyBool>()));
+        let flat = items.iter().all(|x| {
+            x.is_exact_instance_of::<PyFloat>()
+                || (x.is_instance_of::<PyInt>() && !x.is_instance_of::<PyBool>())
+        });
         if flat {
             check(&[items.len()])?;
-            let data = items.iter().map(|x| x.extract::<f64>()).collect::<PyResult<Vec<f64>>>().map_err(|e| conversion_error(py, name, obj, e))?;
+            let data = items
+                .iter()
+                .map(|x| x.extract::<f64>())
+                .collect::<PyResult<Vec<f64>>>()
+                .map_err(|e| conversion_error(py, name, obj, e))?;
             return Ok((vec![data.len()], data));
         }
     }
@@ -85,14 +120,22 @@ fn array_checked(
         .import("numpy")?
         .call_method1("asarray", (obj,))
         .map_err(|e| conversion_error(py, name, obj, e))?;
-    let untyped = arr.cast::<PyUntypedArray>().map_err(|_| not_real(name, obj))?;
+    let untyped = arr
+        .cast::<PyUntypedArray>()
+        .map_err(|_| not_real(name, obj))?;
     if !REAL_KINDS.contains(&untyped.dtype().kind()) {
         return Err(not_real(name, obj));
     }
     check(untyped.shape())?;
-    let converted = arr.call_method1("astype", ("float64",)).map_err(|e| conversion_error(py, name, obj, e))?;
-    let a = converted.cast::<PyArrayDyn<f64>>().map_err(|_| not_real(name, obj))?;
-    let ro = a.try_readonly().map_err(|e| ParameterError::new_err(format!("{name}: {e}")))?;
+    let converted = arr
+        .call_method1("astype", ("float64",))
+        .map_err(|e| conversion_error(py, name, obj, e))?;
+    let a = converted
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| not_real(name, obj))?;
+    let ro = a
+        .try_readonly()
+        .map_err(|e| ParameterError::new_err(format!("{name}: {e}")))?;
     let view = ro.as_array();
     Ok((view.shape().to_vec(), view.iter().copied().collect()))
 }
@@ -121,14 +164,20 @@ pub fn vector(name: &str, obj: &Bound<'_, PyAny>, len: Option<usize>) -> PyResul
 /// The value may be non-finite; range checks are the caller's.
 pub fn real(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     use pyo3::types::{PyBool, PyFloat, PyInt};
-    if obj.is_instance_of::<PyFloat>() || (obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>()) {
-        return obj.extract::<f64>().map_err(|e| conversion_error(obj.py(), name, obj, e));
+    if obj.is_instance_of::<PyFloat>()
+        || (obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>())
+    {
+        return obj
+            .extract::<f64>()
+            .map_err(|e| conversion_error(obj.py(), name, obj, e));
     }
     let (_, data) = array_checked(name, obj, |shape| {
         if shape.is_empty() {
             Ok(())
         } else {
-            Err(ParameterError::new_err(format!("{name}: expected a real number, got an array of shape {shape:?}")))
+            Err(ParameterError::new_err(format!(
+                "{name}: expected a real number, got an array of shape {shape:?}"
+            )))
         }
     })?;
     data.first().copied().ok_or_else(|| not_real(name, obj))
@@ -147,17 +196,35 @@ pub fn opt_real(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f
 pub fn integer(name: &str, obj: &Bound<'_, PyAny>, lo: i64, hi: i64) -> PyResult<i64> {
     use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
     use pyo3::types::{PyBool, PyInt};
-    let out_of_range = || ParameterError::new_err(format!("{name}: must be an integer in [{lo}, {hi}], got {obj}"));
+    let out_of_range = || {
+        ParameterError::new_err(format!(
+            "{name}: must be an integer in [{lo}, {hi}], got {obj}"
+        ))
+    };
     let value = if obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>() {
         obj.extract::<i64>().map_err(|_| out_of_range())?
     } else {
         // NumPy integer scalars: through a 0-d array, with the kind checked.
-        let arr = obj.py().import("numpy")?.call_method1("asarray", (obj,)).map_err(|e| conversion_error(obj.py(), name, obj, e))?;
-        let ok = arr.cast::<PyUntypedArray>().is_ok_and(|a| a.ndim() == 0 && b"iu".contains(&a.dtype().kind()));
+        let arr = obj
+            .py()
+            .import("numpy")?
+            .call_method1("asarray", (obj,))
+            .map_err(|e| conversion_error(obj.py(), name, obj, e))?;
+        let ok = arr
+            .cast::<PyUntypedArray>()
+            .is_ok_and(|a| a.ndim() == 0 && b"iu".contains(&a.dtype().kind()));
         if !ok {
-            return Err(ParameterError::new_err(format!("{name}: expected an integer, got {}", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default())));
+            return Err(ParameterError::new_err(format!(
+                "{name}: expected an integer, got {}",
+                obj.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            )));
         }
-        arr.call_method0("item")?.extract::<i64>().map_err(|_| out_of_range())?
+        arr.call_method0("item")?
+            .extract::<i64>()
+            .map_err(|_| out_of_range())?
     };
     if (lo..=hi).contains(&value) {
         Ok(value)
@@ -169,7 +236,13 @@ pub fn integer(name: &str, obj: &Bound<'_, PyAny>, lo: i64, hi: i64) -> PyResult
 /// A string argument (`method`, `name`, ...); any other type is a `ParameterError`.
 pub fn string(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<String> {
     obj.extract::<String>().map_err(|_| {
-        ParameterError::new_err(format!("{name}: expected a string, got {}", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()))
+        ParameterError::new_err(format!(
+            "{name}: expected a string, got {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
     })
 }
 
@@ -177,7 +250,11 @@ pub fn string(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<String> {
 pub fn matrix(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(usize, usize, Vec<f64>)> {
     let (shape, data) = array(name, obj)?;
     if shape.len() != 2 {
-        return Err(to_py(Error::shape(name, "(rows, cols)", format!("{shape:?}"))));
+        return Err(to_py(Error::shape(
+            name,
+            "(rows, cols)",
+            format!("{shape:?}"),
+        )));
     }
     crate::error::check_finite(name, &data).py()?;
     Ok((shape[0], shape[1], data))
@@ -188,8 +265,14 @@ pub fn to_array1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>>
 }
 
 /// A row-major `rows x cols` array.
-pub fn to_array2<'py>(py: Python<'py>, rows: usize, cols: usize, v: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let a = Array2::from_shape_vec((rows, cols), v).map_err(|e| ShapeError::new_err(e.to_string()))?;
+pub fn to_array2<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let a =
+        Array2::from_shape_vec((rows, cols), v).map_err(|e| ShapeError::new_err(e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
@@ -214,7 +297,9 @@ pub fn to_json(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value
     if obj.is_instance_of::<PyInt>() {
         return match obj.extract::<i64>() {
             Ok(i) => Ok(Value::from(i)),
-            Err(_) => Err(ParameterError::new_err(format!("{name}: integer {obj} is out of range"))),
+            Err(_) => Err(ParameterError::new_err(format!(
+                "{name}: integer {obj} is out of range"
+            ))),
         };
     }
     if obj.is_instance_of::<PyString>() {
@@ -229,14 +314,26 @@ pub fn to_json(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value
     // NumPy scalars and arrays, lists and tuples of numbers.
     let (shape, data) = array(name, obj)?;
     crate::error::check_finite(name, &data).py()?;
-    let num = |x: f64| serde_json::Number::from_f64(x).map(Value::Number).unwrap_or(Value::Null);
+    let num = |x: f64| {
+        serde_json::Number::from_f64(x)
+            .map(Value::Number)
+            .unwrap_or(Value::Null)
+    };
     match shape.len() {
         // A NumPy integer scalar stays an integer (for `N`, `relinearize_every`, ...).
         0 => Ok(data.first().copied().map_or(Value::Null, |x| {
-            if x.fract() == 0.0 && x.abs() < 9.0e15 { Value::from(x as i64) } else { num(x) }
+            if x.fract() == 0.0 && x.abs() < 9.0e15 {
+                Value::from(x as i64)
+            } else {
+                num(x)
+            }
         })),
         1 => Ok(Value::Array(data.into_iter().map(num).collect())),
-        _ => Err(to_py(Error::shape(name, "a scalar or a 1-D list", format!("{shape:?}")))),
+        _ => Err(to_py(Error::shape(
+            name,
+            "a scalar or a 1-D list",
+            format!("{shape:?}"),
+        ))),
     }
 }
 

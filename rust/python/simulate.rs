@@ -33,7 +33,10 @@ pub fn validate_scenario(scenario: &str) -> PyResult<usize> {
 
 /// `(q_r, q_r')` at every step `k = 0..=n_steps`, each (n_steps + 1, 2), computed by the core.
 #[pyfunction]
-pub fn reference_samples<'py>(py: Python<'py>, scenario: &str) -> PyResult<(Array2<'py>, Array2<'py>)> {
+pub fn reference_samples<'py>(
+    py: Python<'py>,
+    scenario: &str,
+) -> PyResult<(Array2<'py>, Array2<'py>)> {
     let sc = Scenario::from_json(scenario).py()?;
     sc.validate(2).py()?;
     let n = sc.n_steps() + 1;
@@ -50,13 +53,29 @@ pub fn reference_samples<'py>(py: Python<'py>, scenario: &str) -> PyResult<(Arra
 /// and metrics. The controller passed in is not changed.
 #[pyfunction]
 #[pyo3(signature = (controller, scenario, seed=0, record=true))]
-pub fn simulate<'py>(py: Python<'py>, controller: &Bound<'py, PyController>, scenario: &str, seed: u64, record: bool) -> PyResult<Bound<'py, PyDict>> {
+pub fn simulate<'py>(
+    py: Python<'py>,
+    controller: &Bound<'py, PyController>,
+    scenario: &str,
+    seed: u64,
+    record: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let sc = Scenario::from_json(scenario).py()?;
     // A copy taken under a short borrow: the run (GIL released) never holds the Python object,
     // so other threads may step the controller meanwhile.
     let ctrl = controller.borrow().inner.clone();
-    let res = py.detach(|| crate::simulate::simulate(&ctrl, &sc, seed, record)).py()?;
-    run_dict(py, res.success, &res.message, res.failed_step, &res.metrics, res.trajectory, sc.ts)
+    let res = py
+        .detach(|| crate::simulate::simulate(&ctrl, &sc, seed, record))
+        .py()?;
+    run_dict(
+        py,
+        res.success,
+        &res.message,
+        res.failed_step,
+        &res.metrics,
+        res.trajectory,
+        sc.ts,
+    )
 }
 
 /// One run as a dict: success, message, failed_step, metrics, and (if recorded) `t`, `q`, `dq`
@@ -92,11 +111,21 @@ pub fn run_dict<'py>(
 #[pyfunction]
 #[pyo3(signature = (e, tau, Ts=0.01, settling_time=0.0))]
 #[allow(non_snake_case)]
-pub fn metrics<'py>(py: Python<'py>, e: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, Ts: f64, settling_time: f64) -> PyResult<Bound<'py, PyDict>> {
+pub fn metrics<'py>(
+    py: Python<'py>,
+    e: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    Ts: f64,
+    settling_time: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let (re, ce, ev) = matrix("e", e)?;
     let (rt, ct, tv) = matrix("tau", tau)?;
     if (re, ce) != (rt, ct) {
-        return Err(to_py(Error::shape("tau", format!("({re}, {ce}) like e"), format!("({rt}, {ct})"))));
+        return Err(to_py(Error::shape(
+            "tau",
+            format!("({re}, {ce}) like e"),
+            format!("({rt}, {ct})"),
+        )));
     }
     crate::error::check_positive("Ts", Ts).py()?;
     crate::error::check_non_negative("settling_time", settling_time).py()?;
@@ -108,7 +137,13 @@ pub fn metrics<'py>(py: Python<'py>, e: &Bound<'py, PyAny>, tau: &Bound<'py, PyA
         5 => accumulate::<5>(&ev, &tv, Ts, settling_time),
         6 => accumulate::<6>(&ev, &tv, Ts, settling_time),
         7 => accumulate::<7>(&ev, &tv, Ts, settling_time),
-        _ => return Err(to_py(Error::shape("e", "(n_steps, n) with 1 <= n <= 7", format!("({re}, {ce})")))),
+        _ => {
+            return Err(to_py(Error::shape(
+                "e",
+                "(n_steps, n) with 1 <= n <= 7",
+                format!("({re}, {ce})"),
+            )))
+        }
     };
     metrics_dict(py, &m)
 }
@@ -116,7 +151,11 @@ pub fn metrics<'py>(py: Python<'py>, e: &Bound<'py, PyAny>, tau: &Bound<'py, PyA
 fn accumulate<const N: usize>(e: &[f64], tau: &[f64], ts: f64, settling: f64) -> Metrics {
     let mut acc = MetricAccumulator::<N>::default();
     for (k, (er, tr)) in e.chunks_exact(N).zip(tau.chunks_exact(N)).enumerate() {
-        acc.push(&SVector::from_column_slice(er), &SVector::from_column_slice(tr), k as f64 * ts >= settling - 1e-12);
+        acc.push(
+            &SVector::from_column_slice(er),
+            &SVector::from_column_slice(tr),
+            k as f64 * ts >= settling - 1e-12,
+        );
     }
     acc.finish()
 }

@@ -2,19 +2,13 @@
 //! preset stays bounded, the controller given to `simulate` is unchanged.
 
 use crate::config::{ControllerConfig, Method};
-use crate::scenario::{Reference, Scenario, Sinusoid};
+use crate::scenario::Scenario;
 use crate::{simulate, Arm2, Controller};
 
 fn sin_cos(duration: f64, sigma: f64) -> Scenario {
-    let terms = vec![
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
-    ];
-    let json = format!(
-        r#"{{"reference": {}, "duration": {duration}, "torque_noise_sigma": {sigma}, "settling_time": 5.0}}"#,
-        serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).unwrap()
-    );
-    Scenario::from_json(&json).unwrap()
+    super::sin_cos(&format!(
+        r#""duration": {duration}, "torque_noise_sigma": {sigma}, "settling_time": 5.0"#
+    ))
 }
 
 #[test]
@@ -29,7 +23,11 @@ fn paper_preset_diverges_cleanly() {
         assert_eq!(traj.q.len(), 2 * (k + 1));
         assert!(traj.q.iter().chain(&traj.tau).all(|v| v.is_finite()));
         // Period-2 torque (P1): every torque increment changes sign.
-        assert!(res.metrics.chattering > 0.8, "{method:?}: chattering {}", res.metrics.chattering);
+        assert!(
+            res.metrics.chattering > 0.8,
+            "{method:?}: chattering {}",
+            res.metrics.chattering
+        );
     }
 }
 
@@ -41,7 +39,11 @@ fn stable_preset_stays_bounded_and_leaves_the_controller_unchanged() {
         let before = c.clone();
         let res = simulate(&c, &sc, 3, false).unwrap();
         assert!(res.success, "{method:?}: {}", res.message);
-        assert!(res.metrics.max_abs_error < 0.05, "{method:?}: max |e| = {}", res.metrics.max_abs_error);
+        assert!(
+            res.metrics.max_abs_error < 0.05,
+            "{method:?}: max |e| = {}",
+            res.metrics.max_abs_error
+        );
         assert_eq!(c, before);
         // Same seed, same numbers.
         assert_eq!(simulate(&c, &sc, 3, false).unwrap().metrics, res.metrics);

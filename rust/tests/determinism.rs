@@ -6,7 +6,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::config::{ControllerConfig, Method};
 use crate::monte_carlo::{monte_carlo, BatchControl};
-use crate::scenario::{Reference, Scenario, Sinusoid};
+use crate::scenario::Scenario;
 use crate::simulate::rng_for_seed;
 use crate::{simulate, Arm2, Controller};
 
@@ -16,26 +16,44 @@ fn normals(seed: u64, n: usize) -> Vec<f64> {
 }
 
 fn scenario() -> Scenario {
-    let terms = vec![
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: 0.0 }],
-        vec![Sinusoid { amplitude: 1.0, omega: 0.05, phase: std::f64::consts::FRAC_PI_2 }],
-    ];
-    let json = format!(
-        r#"{{"reference": {}, "duration": 0.05, "torque_noise_sigma": 1.0, "sensor_noise_q": 1e-4}}"#,
-        serde_json::to_string(&Reference::Sinusoids { offset: vec![], terms }).unwrap()
-    );
-    Scenario::from_json(&json).unwrap()
+    super::sin_cos(r#""duration": 0.05, "torque_noise_sigma": 1.0, "sensor_noise_q": 1e-4"#)
 }
 
 /// The first standard normals of two streams, bit for bit.
 #[test]
 fn random_streams_are_pinned() {
-    let seed_0: [u64; 6] = [0xbfdf8cc2f47ea733, 0xbfc5ab2b5b56bd23, 0x3fb2f6bb6f8a7108, 0xbfcb6d2990036ca6, 0xbff0093cdb5d1996, 0xbfe491cd70721baf];
-    let seed_12345: [u64; 6] = [0x3ff3276888de2ef2, 0x40053e9708ef6795, 0x3fa8e06914aad7ea, 0x3fde25b48c2f9e2d, 0xbfb6a18d59522f99, 0xbfecd7efbe63a8a1];
+    let seed_0: [u64; 6] = [
+        0xbfdf8cc2f47ea733,
+        0xbfc5ab2b5b56bd23,
+        0x3fb2f6bb6f8a7108,
+        0xbfcb6d2990036ca6,
+        0xbff0093cdb5d1996,
+        0xbfe491cd70721baf,
+    ];
+    let seed_12345: [u64; 6] = [
+        0x3ff3276888de2ef2,
+        0x40053e9708ef6795,
+        0x3fa8e06914aad7ea,
+        0x3fde25b48c2f9e2d,
+        0xbfb6a18d59522f99,
+        0xbfecd7efbe63a8a1,
+    ];
     // The same numbers in decimal, for a reader: -0.49296640278281530, -0.16928617439177981, ...
     // and 1.1971211763765806, 2.655561513715791, ...
-    assert_eq!(normals(0, 6).iter().map(|x| x.to_bits()).collect::<Vec<_>>(), seed_0);
-    assert_eq!(normals(12345, 6).iter().map(|x| x.to_bits()).collect::<Vec<_>>(), seed_12345);
+    assert_eq!(
+        normals(0, 6)
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>(),
+        seed_0
+    );
+    assert_eq!(
+        normals(12345, 6)
+            .iter()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>(),
+        seed_12345
+    );
     assert_eq!(normals(0, 1)[0], -0.4929664027828153);
     assert_eq!(normals(12345, 1)[0], 1.1971211763765806);
 }
@@ -58,10 +76,17 @@ fn closed_loop_torques_are_pinned() {
         78.68660176494173,
     ];
     let c = Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
-    let tau = simulate(&c, &scenario(), 7, true).unwrap().trajectory.unwrap().tau;
+    let tau = simulate(&c, &scenario(), 7, true)
+        .unwrap()
+        .trajectory
+        .unwrap()
+        .tau;
     assert_eq!(tau.len(), pinned.len());
     for (k, (got, want)) in tau.iter().zip(pinned).enumerate() {
-        assert!((got - want).abs() <= 1e-12 * want.abs(), "tau[{k}] = {got:?}, pinned {want:?}");
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "tau[{k}] = {got:?}, pinned {want:?}"
+        );
     }
 }
 
@@ -76,11 +101,28 @@ fn runs_are_bit_identical_across_repeats_and_thread_counts() {
         let b = simulate(&c, &sc, 11, true).unwrap();
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let (ta, tb) = (a.trajectory.unwrap(), b.trajectory.unwrap());
-        for (x, y) in [(&ta.q, &tb.q), (&ta.dq, &tb.dq), (&ta.tau, &tb.tau), (&ta.d, &tb.d), (&ta.e, &tb.e), (&ta.h, &tb.h)] {
+        for (x, y) in [
+            (&ta.q, &tb.q),
+            (&ta.dq, &tb.dq),
+            (&ta.tau, &tb.tau),
+            (&ta.d, &tb.d),
+            (&ta.e, &tb.e),
+            (&ta.h, &tb.h),
+        ] {
             assert_eq!(bits(x), bits(y));
         }
         let seeds: Vec<u64> = (0..9).map(|k| k * 1_000_003 + 11).collect();
-        let rows = |threads| monte_carlo(&c, &sc, &seeds, Some(threads), false, &BatchControl::default()).unwrap();
+        let rows = |threads| {
+            monte_carlo(
+                &c,
+                &sc,
+                &seeds,
+                Some(threads),
+                false,
+                &BatchControl::default(),
+            )
+            .unwrap()
+        };
         let (one, two, three) = (rows(1), rows(2), rows(3));
         assert_eq!(one, two);
         assert_eq!(one, three);

@@ -40,15 +40,28 @@ impl Plant<1> for Pendulum {
     fn scaled(&self, scale: &BTreeMap<String, f64>) -> Result<Self> {
         match scale.keys().next() {
             None => Ok(*self),
-            Some(name) => Err(Error::parameter(name.clone(), "the pendulum has no scalable parameters")),
+            Some(name) => Err(Error::parameter(
+                name.clone(),
+                "the pendulum has no scalable parameters",
+            )),
         }
     }
 }
 
 #[test]
 fn a_one_joint_plant_runs_through_the_same_laws() {
-    let reference = Reference::Sinusoids { offset: vec![0.3], terms: vec![vec![Sinusoid { amplitude: 0.5, omega: 0.5, phase: 0.0 }]] };
-    let json = format!(r#"{{"reference": {}, "duration": 30.0, "torque_noise_sigma": 0.1, "settling_time": 5.0}}"#, serde_json::to_string(&reference).unwrap());
+    let reference = Reference::Sinusoids {
+        offset: vec![0.3],
+        terms: vec![vec![Sinusoid {
+            amplitude: 0.5,
+            omega: 0.5,
+            phase: 0.0,
+        }]],
+    };
+    let json = format!(
+        r#"{{"reference": {}, "duration": 30.0, "torque_noise_sigma": 0.1, "settling_time": 5.0}}"#,
+        serde_json::to_string(&reference).unwrap()
+    );
     let sc = Scenario::from_json(&json).unwrap();
     let plant = Pendulum { ml2: 2.0, mgl: 9.8 };
     for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
@@ -56,6 +69,10 @@ fn a_one_joint_plant_runs_through_the_same_laws() {
         let res = simulate(&c, &sc, 1, false).unwrap();
         assert!(res.success, "{method:?}: {}", res.message);
         let bound = if method == Method::Ditsmc { 0.05 } else { 1e-3 };
-        assert!(res.metrics.max_abs_error < bound, "{method:?}: max |e| = {}", res.metrics.max_abs_error);
+        assert!(
+            res.metrics.max_abs_error < bound,
+            "{method:?}: max |e| = {}",
+            res.metrics.max_abs_error
+        );
     }
 }

@@ -11,18 +11,26 @@ const TS: f64 = 0.01;
 
 /// A made-up but well-conditioned discrete model (column-major flat arrays).
 fn model() -> (DMatrix<f64>, DMatrix<f64>) {
-    let a = DMatrix::from_row_slice(4, 4, &[
-        1.0, 0.001, 0.01, 0.0, //
-        0.002, 1.0, 0.0, 0.01, //
-        -0.1, 0.02, 0.99, 0.001, //
-        0.03, -0.2, 0.002, 0.98,
-    ]);
-    let b = DMatrix::from_row_slice(4, 2, &[
-        2e-5, -1e-5, //
-        -1e-5, 4e-5, //
-        4e-3, -2e-3, //
-        -2e-3, 8e-3,
-    ]);
+    let a = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            1.0, 0.001, 0.01, 0.0, //
+            0.002, 1.0, 0.0, 0.01, //
+            -0.1, 0.02, 0.99, 0.001, //
+            0.03, -0.2, 0.002, 0.98,
+        ],
+    );
+    let b = DMatrix::from_row_slice(
+        4,
+        2,
+        &[
+            2e-5, -1e-5, //
+            -1e-5, 4e-5, //
+            4e-3, -2e-3, //
+            -2e-3, 8e-3,
+        ],
+    );
     (a, b)
 }
 
@@ -38,29 +46,54 @@ fn config(method: Method) -> ControllerConfig {
 }
 
 fn sig(x: f64, a: f64) -> f64 {
-    x.abs().powf(a) * if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }
+    x.abs().powf(a)
+        * if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
 }
 
 /// The dense first block of `(Phi^T Phi + Y I)^-1 Phi^T [Psi, Gamma Xi]` for `N` = horizon.
-fn dense_mpc(cb: &DMatrix<f64>, c: &ControllerConfig, h: &DVector<f64>, g: &DVector<f64>) -> DVector<f64> {
+fn dense_mpc(
+    cb: &DMatrix<f64>,
+    c: &ControllerConfig,
+    h: &DVector<f64>,
+    g: &DVector<f64>,
+) -> DVector<f64> {
     let (n, nh, l1) = (2, c.horizon, c.lambda1);
     let mut phi = DMatrix::zeros(n * nh, n * nh);
     let mut gamma = DMatrix::zeros(n * nh, n * nh);
     for i in 0..nh {
         for j in 0..=i {
             phi.view_mut((i * n, j * n), (n, n)).copy_from(&(cb * l1));
-            gamma.view_mut((i * n, j * n), (n, n)).copy_from(&(DMatrix::identity(n, n) * l1));
+            gamma
+                .view_mut((i * n, j * n), (n, n))
+                .copy_from(&(DMatrix::identity(n, n) * l1));
         }
     }
     let psi_h = DVector::from_fn(n * nh, |k, _| h[k % n]);
     let xi = DVector::from_fn(n * nh, |k, _| g[k % n]);
     let hess = phi.transpose() * &phi + DMatrix::identity(n * nh, n * nh) * c.y_weight;
-    let u = -hess.lu().solve(&(phi.transpose() * (psi_h + gamma * xi))).unwrap();
+    let u = -hess
+        .lu()
+        .solve(&(phi.transpose() * (psi_h + gamma * xi)))
+        .unwrap();
     u.rows(0, n).into_owned()
 }
 
 /// One step by hand. Returns the torque and the prediction `C A s + C B u`.
-fn by_hand(c: &ControllerConfig, s: &[f64; 4], r: &[f64; 4], rn: &[f64; 4], f_prev: &DVector<f64>, cd: &DVector<f64>, innov: &DVector<f64>) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
+fn by_hand(
+    c: &ControllerConfig,
+    s: &[f64; 4],
+    r: &[f64; 4],
+    rn: &[f64; 4],
+    f_prev: &DVector<f64>,
+    cd: &DVector<f64>,
+    innov: &DVector<f64>,
+) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
     let (a, b) = model();
     let k = c.kappa;
     let cm = DMatrix::from_row_slice(2, 4, &[1.0, 0.0, k, 0.0, 0.0, 1.0, 0.0, k]);
@@ -76,7 +109,15 @@ fn by_hand(c: &ControllerConfig, s: &[f64; 4], r: &[f64; 4], rn: &[f64; 4], f_pr
     let rhs = &h / c.lambda1 - &f * (c.lambda2 / c.lambda1) + yrn - &ca * &sv - cd; // eq. 16
     let cb_inv = cb.clone().try_inverse().unwrap();
     let u_eq = &cb_inv * &rhs;
-    let sgn = h.map(|x| if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 });
+    let sgn = h.map(|x| {
+        if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    });
     let u = match (c.method, c.switching) {
         (Method::Ditsmc, Switching::Constant) => &u_eq - &cb_inv * (&sgn * c.beta), // eq. 17
         (Method::Ditsmc, Switching::Reaching) => {
@@ -110,10 +151,17 @@ fn each_law_matches_two_hand_computed_steps() {
     let r2 = [0.114, -0.186, 0.042, 0.003];
     let cases = [
         config(Method::Ditsmc),
-        ControllerConfig { switching: Switching::Reaching, ..config(Method::Ditsmc) },
+        ControllerConfig {
+            switching: Switching::Reaching,
+            ..config(Method::Ditsmc)
+        },
         config(Method::Aditsmc),
         config(Method::Ditsmpc),
-        ControllerConfig { y_weight: 1e-9, horizon: 4, ..config(Method::Ditsmpc) },
+        ControllerConfig {
+            y_weight: 1e-9,
+            horizon: 4,
+            ..config(Method::Ditsmpc)
+        },
     ];
     for c in cases {
         let mut ctrl = controller(c.clone());
@@ -131,7 +179,12 @@ fn each_law_matches_two_hand_computed_steps() {
         let out1 = ctrl.step(&st(&s1), &st(&r1), &st(&r2)).unwrap();
         for (got, want) in [(out0.tau, &u0), (out1.tau, &u1)] {
             let err = (DVector::from_column_slice(got.as_slice()) - want).amax();
-            assert!(err <= 1e-9 * want.amax().max(1.0), "{:?}/{:?}: got {got}, want {want}", c.method, c.switching);
+            assert!(
+                err <= 1e-9 * want.amax().max(1.0),
+                "{:?}/{:?}: got {got}, want {want}",
+                c.method,
+                c.switching
+            );
         }
     }
 }
@@ -144,13 +197,22 @@ fn equivalent_control_is_exact_on_the_linear_model() {
     let q0 = Vector2::new(0.3, 0.8);
     let jac = arm.accel_jacobians(&State::new(q0, Vector2::zeros()), &arm.gravity(&q0));
     let (a, b) = Joints::<2>::discrete_ab(&jac, TS).unwrap();
-    let c = ControllerConfig { method: Method::Aditsmc, varsigma: 0.0, kappa: 0.02, integral_scale: TS, ..ControllerConfig::default() };
+    let c = ControllerConfig {
+        method: Method::Aditsmc,
+        varsigma: 0.0,
+        kappa: 0.02,
+        integral_scale: TS,
+        ..ControllerConfig::default()
+    };
     let mut ctrl = Controller::from_model(arm, &a, &b, c.clone()).unwrap();
     let am = DMatrix::from_column_slice(4, 4, &a);
     let bm = DMatrix::from_column_slice(4, 2, &b);
     let reference = |k: usize| {
         let t = k as f64 * TS;
-        State::new(Vector2::new(0.3 + 0.2 * (0.5 * t).sin(), 0.8 + 0.1 * (0.3 * t).cos()), Vector2::new(0.1 * (0.5 * t).cos(), -0.03 * (0.3 * t).sin()))
+        State::new(
+            Vector2::new(0.3 + 0.2 * (0.5 * t).sin(), 0.8 + 0.1 * (0.3 * t).cos()),
+            Vector2::new(0.1 * (0.5 * t).cos(), -0.03 * (0.3 * t).sin()),
+        )
     };
     let mut s = DVector::from_vec(vec![0.31, 0.79, 0.0, 0.0]);
     let mut worst = 0.0f64;
