@@ -10,7 +10,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
-use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
+use ditsmpc::scenario::{Reference, Scenario};
 use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{simulate, Arm2, Controller, State};
 use nalgebra::Vector2;
@@ -22,27 +22,10 @@ const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
 /// `ditsmpc.scenarios.paper_main` (python/ditsmpc/scenarios.py, `PAPER_SIGMA` = 0.025 N m),
 /// `duration` seconds long.
 fn paper_main(duration: f64) -> Scenario {
-    let terms = vec![
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: 0.0,
-        }],
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: std::f64::consts::FRAC_PI_2,
-        }],
-    ];
-    let reference = serde_json::to_string(&Reference::Sinusoids {
-        offset: vec![],
-        terms,
-    })
-    .expect("reference to JSON");
-    Scenario::from_json(&format!(
-        r#"{{"name": "paper_main", "reference": {reference}, "duration": {duration}, "Ts": 0.01,
-            "torque_noise_sigma": 0.025, "settling_time": 5.0}}"#
-    ))
+    Scenario::with_reference(
+        &Reference::sin_cos(),
+        &format!(r#""name": "paper_main", "duration": {duration}, "Ts": 0.01, "torque_noise_sigma": 0.025, "settling_time": 5.0"#),
+    )
     .expect("paper_main")
 }
 

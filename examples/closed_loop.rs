@@ -3,31 +3,15 @@
 //!
 //! Run: `cargo run --release --example closed_loop`
 
-use ditsmpc::scenario::{Reference, Sinusoid};
+use ditsmpc::scenario::Reference;
 use ditsmpc::{simulate, Arm2, Controller, ControllerConfig, Method, Plant, Scenario};
 use nalgebra::Vector2;
 
 fn main() -> ditsmpc::Result<()> {
-    let terms = vec![
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: 0.0,
-        }],
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: std::f64::consts::FRAC_PI_2,
-        }],
-    ];
-    let scenario: Scenario = Scenario::from_json(&format!(
-        r#"{{"name": "sin-cos", "reference": {}, "duration": 300.0, "torque_noise_sigma": 1.0, "settling_time": 5.0}}"#,
-        serde_json::to_string(&Reference::Sinusoids {
-            offset: vec![],
-            terms
-        })
-        .unwrap_or_default()
-    ))?;
+    let scenario = Scenario::with_reference(
+        &Reference::sin_cos(),
+        r#""name": "sin-cos", "duration": 300.0, "torque_noise_sigma": 1.0, "settling_time": 5.0"#,
+    )?;
 
     // A hand-written loop: measure, step the controller, apply the torque to the arm.
     let arm = Arm2::default();

@@ -14,7 +14,7 @@
 //! `callgrind_annotate` then splits the count by function.
 
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
-use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
+use ditsmpc::scenario::{Reference, Scenario};
 use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{simulate, Arm2, Controller, State};
 use nalgebra::Vector2;
@@ -22,26 +22,10 @@ use std::hint::black_box;
 
 /// paper_main (python/ditsmpc/scenarios.py), `duration` seconds long.
 fn paper_main(duration: f64) -> ditsmpc::Result<Scenario> {
-    let terms = vec![
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: 0.0,
-        }],
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: std::f64::consts::FRAC_PI_2,
-        }],
-    ];
-    let reference = serde_json::to_string(&Reference::Sinusoids {
-        offset: vec![],
-        terms,
-    })
-    .unwrap_or_default();
-    Scenario::from_json(&format!(
-        r#"{{"reference": {reference}, "duration": {duration}, "torque_noise_sigma": 0.025, "settling_time": 5.0}}"#
-    ))
+    Scenario::with_reference(
+        &Reference::sin_cos(),
+        &format!(r#""duration": {duration}, "torque_noise_sigma": 0.025, "settling_time": 5.0"#),
+    )
 }
 
 fn controller(method: Method, model: ModelMode) -> ditsmpc::Result<Controller<Arm2, 2>> {

@@ -124,7 +124,32 @@ pub struct Scenario {
     pub divergence_bound: f64,
 }
 
+impl Reference {
+    /// The reference of `paper_main`: `q_r = [sin 0.05t, cos 0.05t]` (rad).
+    pub fn sin_cos() -> Self {
+        let term = |phase| {
+            vec![Sinusoid {
+                amplitude: 1.0,
+                omega: 0.05,
+                phase,
+            }]
+        };
+        Reference::Sinusoids {
+            offset: vec![],
+            terms: vec![term(0.0), term(std::f64::consts::FRAC_PI_2)],
+        }
+    }
+}
+
 impl Scenario {
+    /// A scenario on `reference` with its other fields given as JSON members, e.g.
+    /// `"duration": 300.0, "torque_noise_sigma": 0.025` (the rest at their defaults).
+    pub fn with_reference(reference: &Reference, fields: &str) -> Result<Self> {
+        let reference = serde_json::to_string(reference)
+            .map_err(|e| Error::parameter("reference", e.to_string()))?;
+        Self::from_json(&format!(r#"{{"reference": {reference}, {fields}}}"#))
+    }
+
     pub fn from_json(json: &str) -> Result<Self> {
         serde_json::from_str(json).map_err(|e| Error::parameter("scenario", e.to_string()))
     }

@@ -15,7 +15,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
-use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
+use ditsmpc::scenario::{Reference, Scenario};
 use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{Arm2, Controller, State};
 use nalgebra::Vector2;
@@ -83,32 +83,18 @@ const LAWS: [Method; 3] = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc];
 /// paper_main (sin/cos reference, torque noise), `duration` s long; `extras` adds sensor noise
 /// and deterministic disturbances so that every per-step branch of `run` is taken.
 fn scenario(duration: f64, extras: bool) -> Scenario {
-    let terms = vec![
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: 0.0,
-        }],
-        vec![Sinusoid {
-            amplitude: 1.0,
-            omega: 0.05,
-            phase: std::f64::consts::FRAC_PI_2,
-        }],
-    ];
-    let reference = serde_json::to_string(&Reference::Sinusoids {
-        offset: vec![],
-        terms,
-    })
-    .expect("reference");
     let extra = if extras {
         r#", "sensor_noise_q": 1e-5, "sensor_noise_dq": 1e-4, "constant_disturbance": [0.1, -0.1],
             "sinusoidal_disturbances": [{"joint": 0, "amplitude": 0.2, "omega": 1.0}, {"joint": 1, "amplitude": 0.1, "omega": 2.0, "phase": 0.5}]"#
     } else {
         ""
     };
-    Scenario::from_json(&format!(
-        r#"{{"reference": {reference}, "duration": {duration}, "torque_noise_sigma": 0.1, "settling_time": 5.0{extra}}}"#
-    ))
+    Scenario::with_reference(
+        &Reference::sin_cos(),
+        &format!(
+            r#""duration": {duration}, "torque_noise_sigma": 0.1, "settling_time": 5.0{extra}"#
+        ),
+    )
     .expect("scenario")
 }
 
