@@ -30,7 +30,9 @@ import numpy as np
 import ditsmpc
 from ditsmpc import Controller, scenarios
 
-LAWS = tuple(ditsmpc.METHODS)  # every registered law
+# Every registered law that uses a model (the cases below choose the model mode; the
+# computed-torque baseline has none).
+LAWS = tuple(law for law, keywords in ditsmpc.METHODS.items() if "model" in keywords)
 
 
 def fixed(law: str) -> Controller:

@@ -1,8 +1,12 @@
 //! Rigid-body dynamics of the 7-DOF Panda: RNEA, CRBA, forward dynamics (CRBA + Cholesky), the
-//! Jacobians of q'' (dual-number RNEA derivatives), the Coriolis matrix.
+//! Jacobians of q'' (dual-number RNEA derivatives), the Coriolis matrix; the zero-order hold of
+//! its 14-state linearization, structured (rust/linear/structured.rs) and general (the
+//! exponential of the 21 x 21 augmented matrix), at `Ts = 0.01` s and at `Ts = 0.001` s.
 use criterion::{criterion_group, criterion_main, Criterion};
+use ditsmpc::plant::Plant;
 use ditsmpc::serial::robots;
-use nalgebra::SVector;
+use ditsmpc::{zoh, Dims, Discretize};
+use nalgebra::{SMatrix, SVector};
 use std::hint::black_box;
 
 fn serial(c: &mut Criterion) {
@@ -23,6 +27,30 @@ fn serial(c: &mut Criterion) {
     });
     g.bench_function("coriolis", |b| {
         b.iter(|| arm.coriolis(black_box(&q), black_box(&dq)))
+    });
+    let s = SMatrix::<f64, 7, 2>::from_columns(&[q, dq]);
+    let lin = arm.linearization(&s, &tau);
+    let mut al = SMatrix::<f64, 14, 14>::zeros();
+    let mut bl = SMatrix::<f64, 14, 7>::zeros();
+    for bi in 0..2 {
+        for bj in 0..2 {
+            al.fixed_view_mut::<7, 7>(bi * 7, bj * 7)
+                .copy_from(&lin.a[bi][bj]);
+        }
+        bl.fixed_view_mut::<7, 7>(bi * 7, 0).copy_from(&lin.b[bi]);
+    }
+    for ts in [0.01, 0.001] {
+        g.bench_function(format!("zoh_structured/Ts={ts}"), |b| {
+            b.iter(|| Dims::<7, 2>::discretize(black_box(&lin), black_box(ts)))
+        });
+        g.bench_function(format!("zoh_general/Ts={ts}"), |b| {
+            b.iter(|| zoh(black_box(&al), black_box(&bl), black_box(ts)))
+        });
+    }
+    g.bench_function("linearize_and_zoh/Ts=0.01", |b| {
+        b.iter(|| {
+            Dims::<7, 2>::discretize(&arm.linearization(black_box(&s), black_box(&tau)), 0.01)
+        })
     });
     g.finish();
 }

@@ -39,6 +39,7 @@ __all__ = [
     "check_batch_work",
     "MAX_WORK",
     "MAX_BATCH_WORK",
+    "STRUCTURED_ZOH_RANGE",
     "zoh",
 ]
 __version__: str
@@ -49,6 +50,8 @@ ESTIMATORS: Tuple[str, ...]
 MAX_THREADS: int
 MAX_WORK: float
 MAX_BATCH_WORK: float
+# Largest ||Al Ts||_1 on which a rigid arm's zero-order hold takes the structured route.
+STRUCTURED_ZOH_RANGE: float
 
 _ArrayLike = npt.ArrayLike
 _Array = npt.NDArray[np.float64]

@@ -5,6 +5,7 @@
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DefaultAllocator, Dim, DimAdd, DimMin, DimSum, OMatrix, SMatrix};
 
+use super::structured::rigid_zoh;
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::plant::Linearization;
 
@@ -136,7 +137,38 @@ pub trait Discretize<const N: usize, const K: usize> {
     fn discretize(lin: &Linearization<N, K>, ts: f64) -> Result<DiscreteModel<N, K>>;
 }
 
-/// Stacks the blocks into `S x S` and `S x N` matrices (`S = N K`), discretises, splits again.
+/// The structured hold (structured.rs) when the linearization is a rigid arm's
+/// (`K = 2`, `q' = q'` exactly: zero and identity top blocks, no input on positions) and inside
+/// its proven range; `None` otherwise.
+fn discrete_rigid<const N: usize, const K: usize>(
+    lin: &Linearization<N, K>,
+    ts: f64,
+) -> Option<DiscreteModel<N, K>> {
+    if K != 2
+        || lin.a[0][0] != SMatrix::<f64, N, N>::zeros()
+        || lin.a[0][1] != SMatrix::<f64, N, N>::identity()
+        || lin.b[0] != SMatrix::<f64, N, N>::zeros()
+    {
+        return None;
+    }
+    let (a, b) = rigid_zoh(&lin.a[1][0], &lin.a[1][1], &lin.b[1], ts)?;
+    if !a
+        .iter()
+        .flatten()
+        .chain(b.iter())
+        .all(|m| m.iter().all(|v| v.is_finite()))
+    {
+        return None;
+    }
+    Some(DiscreteModel {
+        a: std::array::from_fn(|bi| std::array::from_fn(|bj| a[bi][bj])),
+        b: std::array::from_fn(|bi| b[bi]),
+    })
+}
+
+/// Stacks the blocks into `S x S` and `S x N` matrices (`S = N K`), discretises, splits again;
+/// a rigid arm's linearization takes the structured route instead (same result to rounding,
+/// several times faster).
 fn discrete_static<const N: usize, const K: usize, const S: usize, const T: usize>(
     lin: &Linearization<N, K>,
     ts: f64,
@@ -146,6 +178,10 @@ where
     Const<T>: DimMin<Const<T>, Output = Const<T>>,
 {
     const { assert!(S == N * K) };
+    check_positive("Ts", ts)?;
+    if let Some(model) = discrete_rigid(lin, ts) {
+        return Ok(model);
+    }
     let mut al = SMatrix::<f64, S, S>::zeros();
     let mut bl = SMatrix::<f64, S, N>::zeros();
     for bi in 0..K {

@@ -4,6 +4,7 @@
 pub mod discretize;
 pub mod output;
 pub mod prepared;
+pub mod structured;
 
 pub use discretize::{zoh, Dims, DiscreteModel, Discretize};
 pub use output::{OutputMap, OutputModel};

@@ -42,6 +42,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::check_batch_work, m)?)?;
     m.add("MAX_WORK", crate::scenario::MAX_WORK)?;
     m.add("MAX_BATCH_WORK", crate::scenario::MAX_BATCH_WORK)?;
+    m.add(
+        "STRUCTURED_ZOH_RANGE",
+        crate::linear::structured::STRUCTURED_RANGE,
+    )?;
     m.add_function(wrap_pyfunction!(checks::check_real, m)?)?;
     m.add_function(wrap_pyfunction!(checks::check_integer, m)?)?;
     m.add_function(wrap_pyfunction!(checks::check_boolean, m)?)?;

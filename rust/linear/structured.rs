@@ -1,0 +1,220 @@
+//! The zero-order hold of a rigid arm's linearization by its structure (issue 11, item 7).
+//!
+//! A rigid arm linearized at a point has `s' = Z s / h + Bl u / h` with
+//! `Z = [[0, I], [P, Q]] h`, `Bl = [0; Bq] h` (`P = dq''/dq`, `Q = dq''/dq'`, `Bq = dq''/dtau`).
+//! The general route (the exponential of the `3N x 3N` augmented matrix) spends most of its work
+//! on zero and identity blocks. Writing the powers `Z^k = [[X_k, Y_k], [U_k, W_k]]`, the top
+//! block row of `Z^(k+1)` is `h` times the bottom block row of `Z^k`, and the bottom row obeys
+//! `U_(k+1) = h W_k P`, `W_(k+1) = h (U_k + W_k Q)`: two `N x N` products per term. With
+//! `U'_k = U_k / k!`, `W'_k = W_k / k!` (`U'_0 = 0`, `W'_0 = I`), the Taylor series give
+//!
+//! ```text
+//! A11 = I + h sum U'_j / (j+1)     A12 = h sum W'_j / (j+1)
+//! A21 =     sum U'_k               A22 =   sum W'_k
+//! B1  = h^2 sum W'_j / ((j+1)(j+2)) Bq     B2 = A12 Bq
+//! ```
+//!
+//! (`B = h phi1(Z) Bl`, `phi1(Z) = sum Z^k / (k+1)!`). Each block is a sum with its own scale
+//! (`A12 ~ h I`, `A21 ~ h P`, `B1 ~ h^2 Bq / 2`), so the error is small relative to each block,
+//! not only to the whole matrix. The series is truncated by a bound from `theta = ||Z||_1`:
+//! every block's remainder relative to its leading term is at most `theta^m / (m+1)!` times a
+//! geometric factor <= 2, and terms are added until that is below 2^-56. The series is used
+//! for `theta <= SERIES_NORM_MAX`; beyond, `Ts` is halved `s` times and the result squared back
+//! (`A(2h) = A(h)^2`, `B(2h) = A(h) B(h) + B(h)`), up to `MAX_SQUARINGS`; beyond that range, or
+//! for any other structure, the caller uses the general exponential.
+
+use nalgebra::SMatrix;
+
+/// Largest `||Z||_1` summed directly: at most 19 terms (0.5^19 / 20! < 2^-56 is reached by 14).
+pub const SERIES_NORM_MAX: f64 = 0.5;
+/// Largest number of squarings: `||Z||_1 <= 0.5 * 2^4 = 8`. The accuracy tests (against
+/// mpmath at 30 digits) cover this range; each squaring roughly doubles the rounding error.
+pub const MAX_SQUARINGS: u32 = 4;
+/// Largest `||Z||_1 = ||Al Ts||_1` on which the structured hold is used (the general
+/// exponential beyond it).
+pub const STRUCTURED_RANGE: f64 = SERIES_NORM_MAX * (1u32 << MAX_SQUARINGS) as f64;
+/// Truncation target of the series, relative to each block's leading term.
+const SERIES_TOLERANCE: f64 = 1.0 / (1u64 << 56) as f64;
+/// Hard cap on the number of terms (never reached for `theta <= SERIES_NORM_MAX`).
+const MAX_TERMS: usize = 30;
+
+/// `1 / k` for the series' coefficients (multiplications instead of divisions in the loop).
+const RECIPROCALS: [f64; MAX_TERMS + 3] = {
+    let mut r = [0.0; MAX_TERMS + 3];
+    let mut k = 1;
+    while k < MAX_TERMS + 3 {
+        r[k] = 1.0 / k as f64;
+        k += 1;
+    }
+    r
+};
+
+type Block<const N: usize> = SMatrix<f64, N, N>;
+
+/// `(A, B)` of a rigid arm in `N x N` blocks: `A[i][j]`, `B[i]` (block 0 = positions).
+pub type RigidDiscrete<const N: usize> = ([[Block<N>; 2]; 2], [Block<N>; 2]);
+
+/// The 1-norm of `Z = [[0, I], [P, Q]] h`: the largest column sum.
+fn norm1<const N: usize>(p: &Block<N>, q: &Block<N>, h: f64) -> f64 {
+    let mut theta = 0.0f64;
+    for j in 0..N {
+        let cp: f64 = p.column(j).iter().map(|v| v.abs()).sum();
+        let cq: f64 = q.column(j).iter().map(|v| v.abs()).sum();
+        theta = theta.max(cp * h).max((1.0 + cq) * h);
+    }
+    theta
+}
+
+/// The zero-order hold of `q'' = P q + Q q' + Bq tau` over `h`, or `None` when `||Z||_1` is
+/// outside the range this method is proven on (or not finite): the caller then uses the
+/// general exponential.
+pub fn rigid_zoh<const N: usize>(
+    p: &Block<N>,
+    q: &Block<N>,
+    bq: &Block<N>,
+    h: f64,
+) -> Option<RigidDiscrete<N>> {
+    let finite = |m: &Block<N>| m.iter().all(|v| v.is_finite());
+    if !(h > 0.0 && h.is_finite() && finite(p) && finite(q) && finite(bq)) {
+        return None;
+    }
+    let theta = norm1(p, q, h);
+    let mut squarings = 0u32;
+    let mut hs = h;
+    let mut theta_s = theta;
+    while theta_s > SERIES_NORM_MAX {
+        if squarings == MAX_SQUARINGS {
+            return None;
+        }
+        squarings += 1;
+        hs *= 0.5;
+        theta_s *= 0.5;
+    }
+    let (mut a, mut b) = series(p, q, bq, hs, theta_s);
+    for _ in 0..squarings {
+        let [[a11, a12], [a21, a22]] = a;
+        let [b1, b2] = b;
+        b = [a11 * b1 + a12 * b2 + b1, a21 * b1 + a22 * b2 + b2];
+        a = [
+            [a11 * a11 + a12 * a21, a11 * a12 + a12 * a22],
+            [a21 * a11 + a22 * a21, a21 * a12 + a22 * a22],
+        ];
+    }
+    Some((a, b))
+}
+
+/// The Taylor series of the module comment at `h` with `||Z||_1 = theta <= SERIES_NORM_MAX`.
+fn series<const N: usize>(
+    p: &Block<N>,
+    q: &Block<N>,
+    bq: &Block<N>,
+    h: f64,
+    theta: f64,
+) -> RigidDiscrete<N> {
+    let identity = Block::<N>::identity();
+    // Terms k = 0: U'_0 = 0, W'_0 = I.
+    let mut u = Block::<N>::zeros();
+    let mut w = identity;
+    let mut sum_u = Block::<N>::zeros(); // sum U'_k
+    let mut sum_u1 = Block::<N>::zeros(); // sum U'_j / (j+1)
+    let mut sum_w = identity; // sum W'_k
+    let mut sum_w1 = identity; // sum W'_j / (j+1)
+    let mut sum_w2 = identity * 0.5; // sum W'_j / ((j+1)(j+2))
+                                     // bound = theta^k / (k+1)!, the relative remainder of the worst block after term k.
+    let mut bound = 1.0;
+    let mut k = 0usize;
+    while bound > SERIES_TOLERANCE && k < MAX_TERMS {
+        let step = h * RECIPROCALS[k + 1];
+        let u_next = (w * p) * step;
+        let w_next = (u + w * q) * step;
+        u = u_next;
+        w = w_next;
+        k += 1;
+        let r1 = RECIPROCALS[k + 1];
+        sum_u += u;
+        sum_u1 += u * r1;
+        sum_w += w;
+        sum_w1 += w * r1;
+        sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
+        bound *= theta * r1;
+    }
+    let a12 = sum_w1 * h;
+    let a = [[identity + sum_u1 * h, a12], [sum_u, sum_w]];
+    let b = [(sum_w2 * (h * h)) * bq, a12 * bq];
+    (a, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linear::zoh;
+    use nalgebra::{Matrix2, SMatrix};
+
+    fn general<const N: usize>(
+        p: &Block<N>,
+        q: &Block<N>,
+        bq: &Block<N>,
+        h: f64,
+    ) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        let n = N;
+        let mut al = nalgebra::DMatrix::zeros(2 * n, 2 * n);
+        let mut bl = nalgebra::DMatrix::zeros(2 * n, n);
+        for i in 0..n {
+            al[(i, n + i)] = 1.0;
+            for j in 0..n {
+                al[(n + i, j)] = p[(i, j)];
+                al[(n + i, n + j)] = q[(i, j)];
+                bl[(n + i, j)] = bq[(i, j)];
+            }
+        }
+        zoh(&al, &bl, h).unwrap()
+    }
+
+    #[test]
+    fn double_integrator_is_exact() {
+        let z = Matrix2::zeros();
+        let bq = Matrix2::identity();
+        let h = 0.01;
+        let (a, b) = rigid_zoh(&z, &z, &bq, h).unwrap();
+        assert_eq!(a[0][0], Matrix2::identity());
+        assert_eq!(a[0][1], Matrix2::identity() * h);
+        assert_eq!(a[1][0], Matrix2::zeros());
+        assert_eq!(a[1][1], Matrix2::identity());
+        assert_eq!(b[1], Matrix2::identity() * h);
+        assert!((b[0] - Matrix2::identity() * (h * h / 2.0)).amax() <= f64::EPSILON * h * h);
+    }
+
+    #[test]
+    fn agrees_with_the_general_exponential_with_and_without_squaring() {
+        let p = SMatrix::<f64, 3, 3>::new(-40.0, 3.0, 1.0, 2.0, -25.0, 0.5, 0.3, 1.0, -60.0);
+        let q = SMatrix::<f64, 3, 3>::new(-0.5, 0.1, 0.0, 0.2, -1.0, 0.1, 0.0, 0.3, -2.0);
+        let bq = SMatrix::<f64, 3, 3>::new(1.5, -0.2, 0.1, -0.2, 2.0, 0.3, 0.1, 0.3, 8.0);
+        for &h in &[1e-4, 1e-3, 0.01, 0.05, 0.1] {
+            let (a, b) = rigid_zoh(&p, &q, &bq, h).unwrap();
+            let (ag, bg) = general(&p, &q, &bq, h);
+            for bi in 0..2 {
+                for (bj, block) in a[bi].iter().enumerate() {
+                    let g = ag.view((bi * 3, bj * 3), (3, 3));
+                    let scale = g.amax();
+                    let err = (block - g).amax();
+                    assert!(
+                        err <= 1e-13 * scale,
+                        "h {h} A{bi}{bj}: {err:e} of {scale:e}"
+                    );
+                }
+                let g = bg.view((bi * 3, 0), (3, 3));
+                let err = (b[bi] - g).amax();
+                assert!(err <= 1e-13 * g.amax(), "h {h} B{bi}: {err:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn refuses_outside_its_range() {
+        let p = Matrix2::identity() * 1e4;
+        let z = Matrix2::zeros();
+        assert!(rigid_zoh(&p, &z, &z, 0.01).is_none());
+        assert!(rigid_zoh(&z, &z, &z, f64::NAN).is_none());
+        assert!(rigid_zoh(&(p * f64::NAN), &z, &z, 0.01).is_none());
+    }
+}
