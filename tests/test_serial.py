@@ -275,3 +275,26 @@ def test_from_dh_matches_the_builtin_puma():
     assert rel(arm.mass_matrix(q), robots.puma560().mass_matrix(q)) == 0.0
     with pytest.raises(ParameterError, match="convention"):
         SerialArm.from_dh(dh, [1.0] * 6, [p[4] for p in PUMA], [np.eye(3)] * 6, convention="dh")
+
+
+# Motor inertias Jm (kg m^2) and gear ratios G of AKB 1986 (Corke's puma560akb), written here
+# independently of rust/serial/robots.rs.
+PUMA_JM = [291e-6, 409e-6, 299e-6, 35e-6, 35e-6, 35e-6]
+PUMA_G = [-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686]
+
+
+def test_geared_puma_equals_pinocchio_with_armature():
+    model = pin_puma()
+    model.armature = np.array([jm * g * g for jm, g in zip(PUMA_JM, PUMA_G)])
+    data = model.createData()
+    arm = robots.puma560(geared=True)
+    for q, dq, tau in states(6, 7):
+        m_pin = pin.crba(model, data, q)
+        m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
+        assert rel(arm.mass_matrix(q), m_pin) <= 1e-12
+        assert rel(arm.aba(q, dq, tau), pin.aba(model, data, q, dq, tau)) <= 1e-10
+    plain = robots.puma560()
+    q = np.array([0.1, -0.4, 0.7, 0.2, -0.3, 0.5])
+    np.testing.assert_allclose(
+        arm.mass_matrix(q) - plain.mass_matrix(q), np.diag(model.armature), rtol=0, atol=1e-14
+    )

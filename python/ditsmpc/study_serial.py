@@ -7,6 +7,9 @@ preset and the computed-torque baseline, over ``seeds`` noise seeds with ``monte
 divergence rate, medians of MSE, IAFV, max |e| after settling and chattering, and the peak
 torque per joint (recorded runs of the first ``peak_seeds`` seeds) against the torque limits.
 
+Arms: ``robots.puma560(geared=True)`` (Armstrong, Khatib and Burdick's link and motor
+parameters; armature ``Jm G^2``) and ``robots.panda()``.
+
 Assumptions of this study (not from the paper): the home postures, via points and amplitudes
 below, ``Ts = 0.01`` s, 6 s runs, settling after 1 s, white torque noise ``sigma = 0.1`` N m.
 Torque limits: Panda 87, 87, 87, 87, 12, 12, 12 N m, the ``<limit effort>`` of the vendored
@@ -50,7 +53,11 @@ LAWS = [("paper", "ditsmc"), ("stable", "ditsmc"), ("paper", "aditsmc"), ("stabl
 
 
 def robot(name: str) -> Any:
-    return {"puma560": robots.puma560, "panda": robots.panda}[name]()
+    """The study's arms: the PUMA 560 with its motors' reflected rotor inertias (``geared``: the
+    bare link inertias make the wrist so light, 4e-5 kg m^2, that the study's 0.1 N m torque
+    noise alone shakes it by 2500 rad/s^2), the Panda from its URDF (no armature is published
+    there)."""
+    return {"puma560": lambda: robots.puma560(geared=True), "panda": robots.panda}[name]()
 
 
 def with_last_link_payload(arm: Any, fraction: float = PAYLOAD_FRACTION) -> Any:

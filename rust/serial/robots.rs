@@ -9,8 +9,12 @@
 //!   toolbox; only its inertia about joint axis 1, Izz = 0.35 kg m^2, enters the dynamics):
 //!   here it is a 1 kg placeholder at the frame origin, on joint axis 1, with Ixx = Iyy =
 //!   0.175 kg m^2 so the tensor is physical; since body 1 only spins about that fixed axis
-//!   through a fixed centre of mass, neither changes M, C or G. Motor inertias and gear ratios
-//!   (armature) and friction are not included.
+//!   through a fixed centre of mass, neither changes M, C or G. `puma560` has no motor
+//!   inertia and no friction; `puma560_geared` adds each motor's rotor inertia reflected through
+//!   its gear, `Jm G^2` on `M`'s diagonal, with the motor inertias `Jm` and gear ratios `G` of
+//!   the same paper (as transcribed in `puma560akb`: Jm = 291, 409, 299, 35, 35, 35 x 1e-6
+//!   kg m^2, G = -62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686). Without it the wrist
+//!   (link 6: 4e-5 kg m^2 about its axis) is unphysically light for a geared arm.
 //! - `panda`, `ur5`: the URDFs of the `example-robot-data` package 6.0.0 (BSD-2-Clause; the
 //!   Panda description Apache-2.0 from franka_ros, the UR5 from ros-industrial
 //!   universal_robot), vendored without geometry in `python/ditsmpc/data/robots/`.
@@ -89,6 +93,26 @@ pub fn puma560_dh() -> [DhLink; 6] {
 /// PUMA 560 (6 joints), gravity `[0, 0, -9.81]`.
 pub fn puma560() -> Result<SerialChain> {
     SerialChain::from_dh(&puma560_dh(), DhConvention::Modified)
+}
+
+/// Motor inertias `Jm` (kg m^2) and gear ratios `G` of the PUMA 560 (AKB 1986).
+const PUMA560_MOTORS: [(f64, f64); 6] = [
+    (291e-6, -62.6111),
+    (409e-6, 107.815),
+    (299e-6, -53.7063),
+    (35e-6, 76.0364),
+    (35e-6, 71.923),
+    (35e-6, 76.686),
+];
+
+/// PUMA 560 with its motors' rotor inertias reflected through the gears (armature `Jm G^2`:
+/// 1.14, 4.75, 0.862, 0.202, 0.181, 0.206 kg m^2).
+pub fn puma560_geared() -> Result<SerialChain> {
+    let mut rows = puma560_dh();
+    for (row, (jm, g)) in rows.iter_mut().zip(PUMA560_MOTORS) {
+        row.armature = jm * g * g;
+    }
+    SerialChain::from_dh(&rows, DhConvention::Modified)
 }
 
 /// Franka Emika Panda: the 7 arm joints; link 8, the hand and the fingers (locked at 0) merged
@@ -228,17 +252,18 @@ pub fn arm2_from(a: &crate::plant::Arm2) -> Result<SerialChain> {
     Ok(chain)
 }
 
-/// A shipped robot by name: "puma560", "panda", "ur5", "arm2", or "planar" with `n` links.
+/// A shipped robot by name: "puma560", "puma560_geared", "panda", "ur5", "arm2", or "planar" with `n` links.
 pub fn by_name(name: &str, n: usize) -> Result<SerialChain> {
     match name {
         "puma560" => puma560(),
+        "puma560_geared" => puma560_geared(),
         "panda" => panda(),
         "ur5" => ur5(),
         "arm2" => arm2(),
         "planar" => planar(n),
         _ => Err(Error::parameter(
             "name",
-            format!("unknown robot {name:?} (puma560, panda, ur5, arm2, planar)"),
+            format!("unknown robot {name:?} (puma560, puma560_geared, panda, ur5, arm2, planar)"),
         )),
     }
 }
