@@ -4,6 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 
+use crate::control::estimator::AnyEstimator;
 use crate::control::model_source::locate;
 use crate::control::Controller;
 use crate::error::{Error, Result};
@@ -20,6 +21,8 @@ pub struct Diagnostics {
     pub zero_dynamics: Vec<Complex<f64>>,
     /// The law's matrices (name, row-major values, Frobenius norm), e.g. DITSMPC's `K_h`, `K_g`.
     pub law: Vec<(&'static str, Vec<f64>, f64)>,
+    /// Poles of the disturbance estimator's error dynamics (estimator/), every output's.
+    pub observer_poles: Vec<Complex<f64>>,
 }
 
 /// The Frobenius norm without overflow or underflow in the squares: the plain norm when it is
@@ -160,6 +163,7 @@ where
                 .into_iter()
                 .map(|(name, m)| (name, row_major(&m), frobenius(&m)))
                 .collect(),
+            observer_poles: AnyEstimator::<N, K>::poles(&self.config().shared),
         })
     }
 }

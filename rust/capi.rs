@@ -462,6 +462,15 @@ fn diagnostics_json(d: &crate::Diagnostics, n: usize) -> String {
                 .collect(),
         ),
     );
+    m.insert(
+        "observer_poles".into(),
+        Value::Array(
+            d.observer_poles
+                .iter()
+                .map(|z| Value::Array(vec![Value::from(z.re), Value::from(z.im)]))
+                .collect(),
+        ),
+    );
     for (name, values, norm) in &d.law {
         m.insert((*name).into(), rows(values, n));
         m.insert(format!("{name}_norm"), Value::from(*norm));

@@ -238,6 +238,10 @@ macro_rules! plants {
             pub fn steps(&self) -> u64 {
                 match self { $(AnyController::$variant(c) => c.memory().steps,)* }
             }
+            /// The estimate of `C D` the last step used (`d_init` before any step).
+            pub fn disturbance_estimate(&self) -> Vec<f64> {
+                match self { $(AnyController::$variant(c) => c.memory().estimator.current().as_slice().to_vec(),)* }
+            }
             pub fn user_model(&self) -> Option<(Vec<f64>, Vec<f64>)> {
                 match self { $(AnyController::$variant(c) => c.user_model().cloned(),)* }
             }

@@ -71,6 +71,26 @@ pub struct SinusoidalDisturbance {
     pub phase: f64,
 }
 
+/// A disturbance torque `amplitude` on one joint from `time` on (N m, s): a load or contact
+/// that starts mid-run (assumption: a step, the hardest case for a delay or low-pass estimate).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepDisturbance {
+    pub joint: usize,
+    pub amplitude: f64,
+    pub time: f64,
+}
+
+/// The true plant switching to another at `time` (s): a payload picked up, a parameter that
+/// changes mid-run. `plant` is a plant's JSON document (`Plant.to_json()`) of the same kind and
+/// joint count; `plant_scale` scales it too.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantChange {
+    pub time: f64,
+    pub plant: serde_json::Value,
+}
+
 fn default_ts() -> f64 {
     0.01
 }
@@ -131,6 +151,42 @@ fn duration_of(units: f64) -> String {
     }
 }
 
+/// A plant of type `P` from its JSON document (`Plant.to_json()`), which must be of the same
+/// kind and joint count; `name` is the field, for errors.
+fn plant_from_document<P: Plant<N, K>, const N: usize, const K: usize>(
+    name: &str,
+    doc: &serde_json::Value,
+) -> Result<P> {
+    let serde_json::Value::Object(map) = doc else {
+        return Err(Error::parameter(name, "expected a JSON object"));
+    };
+    let kind = map
+        .get("kind")
+        .and_then(serde_json::Value::as_str)
+        .unwrap_or("");
+    let n = map
+        .get("n_joints")
+        .and_then(serde_json::Value::as_u64)
+        .unwrap_or(0);
+    if kind != P::KIND || n != N as u64 {
+        return Err(Error::parameter(
+            name,
+            format!(
+                "a {kind:?} plant with {n} joints cannot stand for the controller's {:?} plant \
+                 with {N} joints (same kind, joint count and state layout needed)",
+                P::KIND
+            ),
+        ));
+    }
+    let mut params = map.clone();
+    params.remove("kind");
+    params.remove("n_joints");
+    let plant: P = serde_json::from_value(serde_json::Value::Object(params))
+        .map_err(|e| Error::parameter(name, e.to_string()))?;
+    plant.validate()?;
+    Ok(plant)
+}
+
 /// One closed-loop experiment. Units: s, rad, N m.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -164,6 +220,18 @@ pub struct Scenario {
     pub constant_disturbance: Option<Vec<f64>>,
     #[serde(default)]
     pub sinusoidal_disturbances: Vec<SinusoidalDisturbance>,
+    #[serde(default)]
+    pub step_disturbances: Vec<StepDisturbance>,
+    /// Viscous friction per joint in the true plant, `-b q'` (N m s/rad), evaluated at the
+    /// state at the start of each period and held over it like the other disturbances.
+    #[serde(default)]
+    pub friction_viscous: Option<Vec<f64>>,
+    /// Coulomb friction per joint in the true plant, `-c sign(q')` (N m), held the same way.
+    #[serde(default)]
+    pub friction_coulomb: Option<Vec<f64>>,
+    /// The true plant switching to another plant mid-run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_change: Option<PlantChange>,
     /// Factors on the true plant's parameters against the controller's model (name -> factor).
     #[serde(default)]
     pub plant_scale: BTreeMap<String, f64>,
@@ -236,7 +304,8 @@ impl Scenario {
                 q.first().map_or(0, Vec::len)
             }
         };
-        self.substeps as f64 * (terms + self.sinusoidal_disturbances.len() + 1) as f64
+        self.substeps as f64
+            * (terms + self.sinusoidal_disturbances.len() + self.step_disturbances.len() + 1) as f64
     }
 
     /// Work units of one run: `steps x substeps x (reference terms + disturbances + 1)`.
@@ -307,7 +376,12 @@ impl Scenario {
                 Err(Error::parameter(name, format!("omega t + phase overflows before t = {t_end} (omega = {omega}, phase = {phase})")))
             }
         };
-        if let Some(doc) = &self.true_plant {
+        let documents = [
+            ("true_plant", self.true_plant.as_ref()),
+            ("plant_change.plant", self.plant_change.as_ref().map(|c| &c.plant)),
+        ];
+        for (name, doc) in documents {
+            let Some(doc) = doc else { continue };
             let joints = doc.get("n_joints").and_then(serde_json::Value::as_u64);
             if doc
                 .get("kind")
@@ -316,16 +390,32 @@ impl Scenario {
                 || joints.is_none()
             {
                 return Err(Error::parameter(
-                    "true_plant",
+                    name,
                     "expected a plant's JSON document (Plant.to_json()) with kind and n_joints",
                 ));
             }
             if joints != Some(n as u64) {
                 return Err(Error::shape(
-                    "true_plant",
+                    name,
                     format!("{n} joints"),
                     format!("{} joints", joints.unwrap_or(0)),
                 ));
+            }
+        }
+        if let Some(c) = &self.plant_change {
+            check_finite("plant_change.time", &[c.time])?;
+            check_non_negative("plant_change.time", c.time)?;
+        }
+        for (name, list) in [
+            ("friction_viscous", &self.friction_viscous),
+            ("friction_coulomb", &self.friction_coulomb),
+        ] {
+            if let Some(v) = list {
+                check_len(name, v, n)?;
+                for &x in v {
+                    check_non_negative(name, x)?;
+                    check_magnitude(name, x)?;
+                }
             }
         }
         for (name, factor) in &self.plant_scale {
@@ -406,9 +496,29 @@ impl Scenario {
             argument("sinusoidal_disturbances", d.omega, d.phase)?;
             disturbance[d.joint] += d.amplitude.abs();
         }
+        if self.step_disturbances.len() > MAX_TERMS {
+            return Err(Error::parameter(
+                "step_disturbances",
+                format!(
+                    "{} disturbances exceed the limit of {MAX_TERMS}",
+                    self.step_disturbances.len()
+                ),
+            ));
+        }
+        for d in &self.step_disturbances {
+            if d.joint >= n {
+                return Err(Error::parameter(
+                    "step_disturbances",
+                    format!("joint {} out of range 0..{n}", d.joint),
+                ));
+            }
+            check_finite("step_disturbances", &[d.amplitude, d.time])?;
+            check_non_negative("step_disturbances.time", d.time)?;
+            disturbance[d.joint] += d.amplitude.abs();
+        }
         for sum in disturbance {
             check_magnitude(
-                "constant_disturbance + sinusoidal_disturbances (sum of |amplitudes|)",
+                "constant_disturbance + sinusoidal_disturbances + step_disturbances (sum of |amplitudes|)",
                 sum,
             )?;
         }
@@ -544,37 +654,10 @@ impl Scenario {
     /// The true plant of a run for a controller on plant type `P` (`None`: the controller's
     /// own). It must be of the same kind and joint count.
     pub fn true_plant<P: Plant<N, K>, const N: usize, const K: usize>(&self) -> Result<Option<P>> {
-        let Some(serde_json::Value::Object(map)) = &self.true_plant else {
-            return match &self.true_plant {
-                None => Ok(None),
-                Some(_) => Err(Error::parameter("true_plant", "expected a JSON object")),
-            };
-        };
-        let kind = map
-            .get("kind")
-            .and_then(serde_json::Value::as_str)
-            .unwrap_or("");
-        let n = map
-            .get("n_joints")
-            .and_then(serde_json::Value::as_u64)
-            .unwrap_or(0);
-        if kind != P::KIND || n != N as u64 {
-            return Err(Error::parameter(
-                "true_plant",
-                format!(
-                    "a {kind:?} plant with {n} joints cannot stand for the controller's {:?} plant \
-                     with {N} joints (same kind, joint count and state layout needed)",
-                    P::KIND
-                ),
-            ));
-        }
-        let mut params = map.clone();
-        params.remove("kind");
-        params.remove("n_joints");
-        let plant: P = serde_json::from_value(serde_json::Value::Object(params))
-            .map_err(|e| Error::parameter("true_plant", e.to_string()))?;
-        plant.validate()?;
-        Ok(Some(plant))
+        self.true_plant
+            .as_ref()
+            .map(|doc| plant_from_document::<P, N, K>("true_plant", doc))
+            .transpose()
     }
 
     /// The deterministic part of the disturbance at step `k` (N m).
@@ -587,7 +670,46 @@ impl Scenario {
         for s in &self.sinusoidal_disturbances {
             d[s.joint] += s.amplitude * (s.omega * t + s.phase).sin();
         }
+        for s in &self.step_disturbances {
+            if t >= s.time {
+                d[s.joint] += s.amplitude;
+            }
+        }
         d
+    }
+
+    /// The friction coefficients `(viscous, coulomb)` per joint, `None` without friction.
+    pub fn friction<const N: usize>(&self) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        let vector = |v: &Option<Vec<f64>>| {
+            v.as_ref()
+                .map_or(SVector::zeros(), |v| SVector::from_column_slice(v))
+        };
+        (self.friction_viscous.is_some() || self.friction_coulomb.is_some())
+            .then(|| (vector(&self.friction_viscous), vector(&self.friction_coulomb)))
+    }
+
+    /// The friction torque `-b q' - c sign(q')` at joint velocity `dq` (N m).
+    pub fn friction_torque<const N: usize>(
+        (b, c): &(SVector<f64, N>, SVector<f64, N>),
+        dq: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        -(b.component_mul(dq) + c.component_mul(&dq.map(crate::control::law::sign)))
+    }
+
+    /// The plant the loop switches to and the first step that runs on it (`k Ts >= time`),
+    /// scaled by `plant_scale`; `None` without a change.
+    pub fn plant_after<P: Plant<N, K>, const N: usize, const K: usize>(
+        &self,
+    ) -> Result<Option<(usize, P)>> {
+        let Some(change) = &self.plant_change else {
+            return Ok(None);
+        };
+        let plant = plant_from_document::<P, N, K>("plant_change.plant", &change.plant)?
+            .scaled(&self.plant_scale)?;
+        let first = (0..=self.n_steps())
+            .find(|&k| k as f64 * self.ts >= change.time)
+            .unwrap_or(usize::MAX);
+        Ok(Some((first, plant)))
     }
 
     /// The initial state of `plant` (following the reference unless given).

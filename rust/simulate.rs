@@ -108,6 +108,8 @@ where
         Some(p) => p.scaled(&scenario.plant_scale)?,
         None => controller.plant().scaled(&scenario.plant_scale)?,
     };
+    // Checked here, made again per run (a plant is a few numbers).
+    scenario.plant_after::<P, N, K>()?;
     let models = match controller.wants_reference_models() {
         true => {
             let n = scenario.n_steps();
@@ -243,7 +245,21 @@ where
     }
     let mut r = scenario.reference_at::<N>(0);
     let mut failure: Option<(usize, String)> = None;
-    for k in 0..n_steps {
+    let friction = scenario.friction::<N>();
+    let (switch_at, plant_after) = match scenario.plant_after::<P, N, K>() {
+        Ok(Some((k, p))) => (k, Some(p)),
+        Ok(None) => (usize::MAX, None),
+        Err(err) => {
+            failure = Some((0, format!("plant_change: {err}")));
+            (usize::MAX, None)
+        }
+    };
+    let steps_to_run = if failure.is_some() { 0 } else { n_steps };
+    for k in 0..steps_to_run {
+        let plant = match &plant_after {
+            Some(p) if k >= switch_at => p,
+            _ => plant,
+        };
         countdown -= 1;
         if countdown == 0 {
             countdown = check_every;
@@ -279,6 +295,9 @@ where
         let mut d = scenario.deterministic_disturbance::<N>(k);
         if scenario.torque_noise_sigma > 0.0 {
             d += SVector::<f64, N>::from_fn(|_, _| scenario.torque_noise_sigma * normal(&mut rng));
+        }
+        if let Some(f) = &friction {
+            d += Scenario::friction_torque(f, &plant.link(&s).dq);
         }
         let next = plant.step(&s, &(out.tau + d), ts, scenario.substeps);
         if !all_finite(&next) || next.amax() > scenario.divergence_bound {

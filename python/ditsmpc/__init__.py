@@ -30,7 +30,7 @@ from ditsmpc._core import (
 )
 from ditsmpc.batch import MonteCarloResult, monte_carlo, sweep
 from ditsmpc.metrics import metrics
-from ditsmpc.scenario import Disturbance, Sampled, Scenario, Sinusoids, ViaPoints
+from ditsmpc.scenario import Disturbance, Sampled, Scenario, Sinusoids, StepDisturbance, ViaPoints
 from ditsmpc.simulate import SimulationResult, simulate
 from ditsmpc.store import open_store
 from ditsmpc import robots, scenarios
@@ -54,6 +54,7 @@ __all__ = [
     "ShapeError",
     "SimulationResult",
     "Sinusoids",
+    "StepDisturbance",
     "ViaPoints",
     "__version__",
     "default_config",

@@ -161,6 +161,40 @@ class Disturbance:
             object.__setattr__(self, name, check.real(f"sinusoidal_disturbances.{name}", getattr(self, name)))
 
 
+def _step(d: Dict[str, Any]) -> "StepDisturbance":
+    try:
+        return StepDisturbance(**d)
+    except TypeError as err:
+        raise _core.ParameterError(f"step_disturbances: {err}") from None
+
+
+@dataclass(frozen=True)
+class StepDisturbance:
+    """A torque ``amplitude`` (N m) on ``joint`` from ``time`` (s) on."""
+
+    joint: int
+    amplitude: float
+    time: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "joint", check.integer("step_disturbances.joint", self.joint, 0, _MAX_INDEX))
+        for name in ("amplitude", "time"):
+            object.__setattr__(self, name, check.real(f"step_disturbances.{name}", getattr(self, name)))
+
+
+def _plant_document(name: str, plant: Any) -> str:
+    """A plant (or its JSON text or dict) as one canonical JSON text."""
+    if isinstance(plant, _core.Plant):
+        plant = plant.to_json()
+    elif isinstance(plant, dict):
+        plant = json.dumps(plant, allow_nan=False)
+    elif isinstance(plant, str):
+        _core._plant_from_json(plant)  # checked: a plant document
+    else:
+        raise _core.ParameterError(f"{name}: expected a Plant (or its to_json() text), got {type(plant).__name__}")
+    return json.dumps(json.loads(plant), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
 #: The default of every optional field, read from the core (one source of truth).
 _DEFAULTS: Dict[str, Any] = _core.scenario_defaults()
 
@@ -183,6 +217,12 @@ class Scenario:
     sensor_noise_dq: float = _DEFAULTS["sensor_noise_dq"]
     constant_disturbance: Optional[Tuple[float, ...]] = _DEFAULTS["constant_disturbance"]
     sinusoidal_disturbances: Tuple[Disturbance, ...] = tuple(_DEFAULTS["sinusoidal_disturbances"])
+    #: Torque steps ``StepDisturbance(joint, amplitude, time)`` (N m from ``time`` s on).
+    step_disturbances: Tuple[StepDisturbance, ...] = tuple(_DEFAULTS["step_disturbances"])
+    #: Joint friction in the true plant: ``-b q'`` (N m s/rad) and ``-c sign(q')`` (N m) per
+    #: joint, evaluated at the start of each period and held over it.
+    friction_viscous: Optional[Tuple[float, ...]] = _DEFAULTS["friction_viscous"]
+    friction_coulomb: Optional[Tuple[float, ...]] = _DEFAULTS["friction_coulomb"]
     plant_scale: Tuple[Tuple[str, float], ...] = tuple(_DEFAULTS["plant_scale"].items())
     settling_time: float = _DEFAULTS["settling_time"]
     substeps: int = _DEFAULTS["substeps"]
@@ -191,6 +231,9 @@ class Scenario:
     #: the same kind and joint count, e.g. ``arm.with_payload(2.0, com)``); kept as its JSON
     #: document. ``None``: the controller's own plant. ``plant_scale`` then scales it.
     true_plant: Optional[str] = None
+    #: ``(time, plant)``: the true plant switches to ``plant`` (same kind and joint count, e.g.
+    #: with a payload) for every step with ``k Ts >= time``; ``plant_scale`` scales it too.
+    plant_change: Optional[Tuple[float, str]] = None
     sources: Tuple[Tuple[str, str], ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
@@ -198,23 +241,19 @@ class Scenario:
         if not isinstance(self.reference, (Sinusoids, Sampled, ViaPoints)):
             raise _core.ParameterError(f"reference: expected Sinusoids, Sampled or ViaPoints, got {type(self.reference).__name__}")
         if self.true_plant is not None:
-            plant = self.true_plant
-            if isinstance(plant, _core.Plant):
-                plant = plant.to_json()
-            elif isinstance(plant, dict):
-                plant = json.dumps(plant, allow_nan=False)
-            elif isinstance(plant, str):
-                _core._plant_from_json(plant)  # checked: a plant document
-            else:
-                raise _core.ParameterError(f"true_plant: expected a Plant (or its to_json() text) or None, got {type(plant).__name__}")
             # One canonical text, so that equal plants compare equal.
-            object.__setattr__(self, "true_plant", json.dumps(json.loads(plant), sort_keys=True, separators=(",", ":"), allow_nan=False))
+            object.__setattr__(self, "true_plant", _plant_document("true_plant", self.true_plant))
+        if self.plant_change is not None:
+            change = check.not_text_sequence("plant_change", self.plant_change)
+            if len(change) != 2:
+                raise _core.ParameterError(f"plant_change: expected (time, plant), got {len(change)} items")
+            object.__setattr__(self, "plant_change", (check.real("plant_change.time", change[0]), _plant_document("plant_change.plant", change[1])))
         object.__setattr__(self, "name", check.string("name", self.name))
         for name in _REALS:
             object.__setattr__(self, name, check.real(name, getattr(self, name)))
         # Representable in the core (usize); the core checks the range [1, 10000].
         object.__setattr__(self, "substeps", check.integer("substeps", self.substeps, 0, _MAX_INDEX))
-        for name in ("initial_state", "constant_disturbance"):
+        for name in ("initial_state", "constant_disturbance", "friction_viscous", "friction_coulomb"):
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, check.vector(name, value))
@@ -228,6 +267,14 @@ class Scenario:
                 raise _core.ParameterError(f"sinusoidal_disturbances: expected Disturbance items, got {type(d).__name__}")
             disturbances.append(d)
         object.__setattr__(self, "sinusoidal_disturbances", tuple(disturbances))
+        steps = []
+        for d in check.not_text_sequence("step_disturbances", self.step_disturbances):
+            if isinstance(d, dict):
+                d = _step(d)
+            if not isinstance(d, StepDisturbance):
+                raise _core.ParameterError(f"step_disturbances: expected StepDisturbance items, got {type(d).__name__}")
+            steps.append(d)
+        object.__setattr__(self, "step_disturbances", tuple(steps))
         self.n_steps  # validates through the core
 
     @property
@@ -262,11 +309,15 @@ class Scenario:
             "sensor_noise_dq": number("sensor_noise_dq"),
             "constant_disturbance": None if self.constant_disturbance is None else list(self.constant_disturbance),
             "sinusoidal_disturbances": [dataclasses.asdict(d) for d in self.sinusoidal_disturbances],
+            "step_disturbances": [dataclasses.asdict(d) for d in self.step_disturbances],
+            "friction_viscous": None if self.friction_viscous is None else list(self.friction_viscous),
+            "friction_coulomb": None if self.friction_coulomb is None else list(self.friction_coulomb),
             "plant_scale": dict(self.plant_scale),
             "settling_time": number("settling_time"),
             "substeps": int(self.substeps),
             "divergence_bound": number("divergence_bound"),
             **({} if self.true_plant is None else {"true_plant": json.loads(self.true_plant)}),
+            **({} if self.plant_change is None else {"plant_change": {"time": float(self.plant_change[0]), "plant": json.loads(self.plant_change[1])}}),
         }
 
     def to_json(self) -> str:
@@ -314,10 +365,17 @@ class Scenario:
                 raise _core.ParameterError(f"reference.kind: expected 'sinusoids', 'sampled' or 'via_points', got {kind!r}")
             if isinstance(d.get("true_plant"), dict):
                 d["true_plant"] = json.dumps(d["true_plant"])
+            if isinstance(d.get("plant_change"), dict):
+                change = d["plant_change"]
+                extra = sorted(set(change) - {"time", "plant"})
+                if extra:
+                    raise _core.ParameterError(f"plant_change: unknown key(s) {', '.join(map(repr, extra))}; expected ['plant', 'time']")
+                d["plant_change"] = (change["time"], json.dumps(change["plant"]))
             unknown = sorted(set(d) - set(cls.__dataclass_fields__))
             if unknown:
                 raise _core.ParameterError(f"{', '.join(unknown)}: unknown Scenario field")
             d["sinusoidal_disturbances"] = tuple(check.not_text_sequence("sinusoidal_disturbances", d.get("sinusoidal_disturbances", [])))
+            d["step_disturbances"] = tuple(check.not_text_sequence("step_disturbances", d.get("step_disturbances", [])))
             plant_scale = d.get("plant_scale", {})
             d["plant_scale"] = tuple(sorted(plant_scale.items())) if isinstance(plant_scale, dict) else plant_scale
             return cls(reference=reference, **d)

@@ -67,14 +67,25 @@ pub struct SharedConfig {
     /// An infinite entry (no limit on that joint) is `null` in JSON.
     #[serde(with = "limits")]
     pub tau_max: Option<Vec<f64>>,
-    /// `C D(-1)`, the disturbance estimate before the first measurement ([unspecified]; zero).
-    pub d_init: Option<Vec<f64>>,
+    /// `C D(-1)`, the disturbance estimate before the first measurement ([unspecified]; zero):
+    /// one value per output, or `"model"` (`DInit::Model`).
+    pub d_init: Option<DInit>,
     /// `F(-1)` ([unspecified]; zero).
     pub f_init: Option<Vec<f64>>,
     /// Largest accepted 1-norm condition number of `CB`; beyond it the model is refused.
     pub max_condition: f64,
-    /// The disturbance estimator (`"delay"`: eq. 15).
+    /// The disturbance estimator (`"delay"`: eq. 15; the others: docs/OBSERVERS.md).
     pub estimator: EstimatorKind,
+    /// Bandwidth `w` (rad/s) of `ndob` and `eso`: their poles sit at `z = 1 - w Ts`, stable for
+    /// `0 < w Ts < 2`. `None`: `0.5 / Ts` (poles at `z = 0.5`).
+    pub observer_bandwidth: Option<f64>,
+    /// `kalman`: variance of the disturbance's random walk per step (output units squared).
+    pub kalman_q: f64,
+    /// `kalman`: variance of the noise on the one-step residual (output units squared).
+    pub kalman_r: f64,
+    /// `kalman`: variance of the initial estimate; `None`: the steady-state filter from the
+    /// first step (its variance the Riccati equation's fixed point).
+    pub kalman_p0: Option<f64>,
     /// `C` of the output `y = C s` (`N` rows of `n_states` entries); `None`: the plant's link
     /// position with the lead `kappa`.
     pub output_matrix: Option<Vec<Vec<f64>>>,
@@ -99,7 +110,56 @@ impl Default for SharedConfig {
             f_init: None,
             max_condition: 1e10,
             estimator: EstimatorKind::Delay,
+            observer_bandwidth: None,
+            kalman_q: 1e-8,
+            kalman_r: 1e-8,
+            kalman_p0: None,
             output_matrix: None,
+        }
+    }
+}
+
+/// The initial disturbance estimate `C D(-1)` (the `d_init` keyword).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DInit {
+    /// One value per output.
+    Values(Vec<f64>),
+    /// `"model"`: `C D(-1) = C s(0) - C A s(0) - C B G(q(0))` at the first measured state
+    /// `s(0)` with `G(q(0))` the model's equilibrium torque there (its gravity torque for a
+    /// rigid arm): the delay estimate of a previous period spent at `s(0)` under `G(q(0))`,
+    /// so that the first torque is about `G(q(0))` instead of about 0.
+    Model,
+}
+
+impl DInit {
+    /// The values, `None` for `"model"`.
+    pub fn values(&self) -> Option<&[f64]> {
+        match self {
+            DInit::Values(v) => Some(v),
+            DInit::Model => None,
+        }
+    }
+}
+
+impl Serialize for DInit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            DInit::Values(v) => v.serialize(s),
+            DInit::Model => s.serialize_str("model"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for DInit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        match Value::deserialize(d)? {
+            Value::String(w) if w == "model" => Ok(DInit::Model),
+            v @ Value::Array(_) => serde_json::from_value(v)
+                .map(DInit::Values)
+                .map_err(serde::de::Error::custom),
+            other => Err(serde::de::Error::custom(format!(
+                "d_init: expected a list of numbers or \"model\", got {other}"
+            ))),
         }
     }
 }
@@ -215,7 +275,8 @@ impl ControllerConfig {
             check_non_negative("integral_scale", s)?;
         }
         check_positive("max_condition", c.max_condition)?;
-        for (name, list) in [("q0", &c.q0), ("d_init", &c.d_init), ("f_init", &c.f_init)] {
+        let d_init = c.d_init.as_ref().and_then(|d| d.values().map(<[f64]>::to_vec));
+        for (name, list) in [("q0", &c.q0), ("d_init", &d_init), ("f_init", &c.f_init)] {
             if let Some(v) = list {
                 crate::error::check_len(name, v, n)?;
                 crate::error::check_finite(name, v)?;
@@ -232,7 +293,41 @@ impl ControllerConfig {
                 }
             }
         }
+        self.validate_estimator()?;
         self.law.validate(n)
+    }
+
+    /// The bandwidth of `ndob` and `eso` in force: the one given, else `0.5 / Ts`.
+    pub fn observer_bandwidth(&self) -> f64 {
+        self.shared.observer_bandwidth.unwrap_or(0.5 / self.shared.ts)
+    }
+
+    /// The estimators' keywords, whichever estimator is chosen (a document stays valid when
+    /// only `estimator` changes). The discrete observers' poles `1 - w Ts` (forward Euler of
+    /// the continuous designs) leave the unit circle at `w Ts = 2`: beyond it, refused.
+    fn validate_estimator(&self) -> Result<()> {
+        let c = &self.shared;
+        if let Some(w) = c.observer_bandwidth {
+            check_positive("observer_bandwidth", w)?;
+            let limit = 2.0 / c.ts;
+            if w >= limit {
+                return Err(Error::parameter(
+                    "observer_bandwidth",
+                    format!(
+                        "{w} rad/s is unstable at Ts = {} s: the observer's poles 1 - w Ts leave \
+                         the unit circle at w = 2 / Ts; the largest stable value is just below \
+                         {limit} rad/s",
+                        c.ts
+                    ),
+                ));
+            }
+        }
+        check_positive("kalman_q", c.kalman_q)?;
+        check_positive("kalman_r", c.kalman_r)?;
+        if let Some(p) = c.kalman_p0 {
+            check_positive("kalman_p0", p)?;
+        }
+        Ok(())
     }
 
     /// The whole configuration as one JSON object: `preset`, `method`, every shared keyword as

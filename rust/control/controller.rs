@@ -5,7 +5,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::config::{ControllerConfig, ModelMode};
+use super::config::{ControllerConfig, DInit, ModelMode};
 use super::estimator::{AnyEstimator, Estimate, Observation};
 use super::law::{AnyLaw, LawInput, LawState};
 use super::model_source::{HeldModel, ModelSource};
@@ -64,6 +64,8 @@ pub struct Controller<P, const N: usize, const K: usize = 2> {
     user_model: Option<(Vec<f64>, Vec<f64>)>,
     /// Per-joint torque limit (infinite when none).
     tau_max: SVector<f64, N>,
+    /// `d_init = "model"`: the first step gives the estimator `C s - C A s - C B G(q)`.
+    model_init: bool,
     memory: Memory<N, K>,
 }
 
@@ -102,6 +104,7 @@ where
                 integral_scale: config.integral_scale(),
             },
             tau_max: vector_or(&c.tau_max, f64::INFINITY),
+            model_init: matches!(c.d_init, Some(DInit::Model)),
             uses_model: law.uses_model(),
             law,
             models,
@@ -286,11 +289,16 @@ where
         let Some(model) = model else {
             return self.advance_without_model(s, r, r_next, &(y - y_r));
         };
+        let model_initial = (self.model_init && mem.steps == 0).then(|| {
+            let (_, g) = self.plant.equilibrium(&self.plant.link(s).q);
+            y - model.output.predict(s, &g)
+        });
         let estimate = mem.estimator.update(&Observation {
             s,
             y: &y,
             last_input: mem.last_tau.as_ref(),
             model,
+            model_initial,
         });
         // A filtered state, if the estimator makes one, replaces the measured state.
         let (s, y) = match &estimate.state {

@@ -2,7 +2,7 @@
 //! with keyword configuration. Every shape comes from the plant; every keyword, default and
 //! rule from the core's configuration (control/config.rs and the law registry).
 
-use numpy::PyArray1;
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyComplex, PyDict, PyTuple};
 
@@ -353,6 +353,13 @@ impl PyController {
         self.inner.steps()
     }
 
+    /// The estimate of `C D` (output units, one per output) the last step used: `d_init`
+    /// (zero) before any step.
+    #[getter]
+    fn disturbance_estimate<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.disturbance_estimate().into_pyarray(py)
+    }
+
     /// One control step: `s` (n_states,) measured, `r` and `r_next` (2 n_joints,) reference
     /// samples; the torque (n_joints,). On error the memory is unchanged.
     fn step<'py>(
@@ -409,6 +416,12 @@ impl PyController {
             .map(|z| PyComplex::from_doubles(py, z.re, z.im))
             .collect();
         out.set_item("zero_dynamics", zeros)?;
+        let poles: Vec<_> = d
+            .observer_poles
+            .iter()
+            .map(|z| PyComplex::from_doubles(py, z.re, z.im))
+            .collect();
+        out.set_item("observer_poles", poles)?;
         for (name, values, norm) in d.law {
             out.set_item(name, to_array2(py, n, n, values)?)?;
             out.set_item(format!("{name}_norm"), norm)?;

@@ -4,6 +4,7 @@ mod closed_loop;
 mod determinism;
 mod generic_plant;
 mod laws;
+mod observers;
 mod trajectory_hashes;
 
 use crate::config::{ControllerConfig, Method};

@@ -2,10 +2,10 @@
 //! `D(t-1) = s(t) - A s(t-1) - B u(t-1)`, used in place of `D(t)`. The laws only ever see it
 //! through the output, `C D`, so that is what is kept: the measured output minus the output
 //! the model predicted for it. Before any prediction exists (the first step) the estimate is
-//! `d_init` (`C D(-1)`, [unspecified]: zero by default), and the innovation at the first step
-//! is zero.
+//! `d_init` (`C D(-1)`, [unspecified]: zero by default; `"model"`: the observation's
+//! `model_initial`), and the innovation at the first step is zero.
 
-use nalgebra::SVector;
+use nalgebra::{Complex, SVector};
 use serde::{Deserialize, Serialize};
 
 use super::{Estimate, Estimator, Observation};
@@ -32,12 +32,7 @@ impl<const N: usize, const K: usize> Delay<N, K> {
     }
 }
 
-fn initial<const N: usize>(shared: &SharedConfig) -> SVector<f64, N> {
-    shared
-        .d_init
-        .as_ref()
-        .map_or(SVector::zeros(), |v| SVector::from_column_slice(v))
-}
+use super::initial;
 
 impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
     fn new(shared: &SharedConfig) -> Result<Self> {
@@ -46,13 +41,16 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
 
     #[inline(always)]
     fn update(&self, obs: &Observation<'_, N, K>) -> Estimate<N, K> {
-        let current = match self.predicted {
-            Some(p) => obs.y - p,
-            None => self.current,
+        let (current, innovation) = match self.predicted {
+            Some(p) => {
+                let current = obs.y - p;
+                (current, current - self.current)
+            }
+            None => (obs.model_initial.unwrap_or(self.current), SVector::zeros()),
         };
         Estimate {
             cd: current,
-            innovation: current - self.current,
+            innovation,
             state: None,
         }
     }
@@ -86,5 +84,15 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
             .chain(self.previous.iter())
             .chain(self.predicted.iter().flat_map(|p| p.iter()));
         crate::error::check_finite("memory.estimator", values)
+    }
+
+    /// Deadbeat: the error `C D(t) - C D(t-1)` vanishes one step after a constant disturbance
+    /// is seen.
+    fn poles(_shared: &SharedConfig) -> Vec<Complex<f64>> {
+        vec![Complex::new(0.0, 0.0); N]
+    }
+
+    fn current(&self) -> SVector<f64, N> {
+        self.current
     }
 }

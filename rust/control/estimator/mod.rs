@@ -8,8 +8,11 @@
 //! the model in use. An estimator is one file plus one line of `estimators!` below.
 
 mod delay;
+mod eso;
+mod kalman;
+mod ndob;
 
-use nalgebra::SVector;
+use nalgebra::{Complex, SVector};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 use super::config::SharedConfig;
@@ -27,6 +30,19 @@ pub struct Observation<'a, const N: usize, const K: usize> {
     pub last_input: Option<&'a SVector<f64, N>>,
     /// The model this step uses.
     pub model: &'a PreparedModel<N, K>,
+    /// At the first step with `d_init = "model"` only: the initial estimate
+    /// `C s - C A s - C B G(q)` at the measured state (config.rs, `DInit::Model`).
+    pub model_initial: Option<SVector<f64, N>>,
+}
+
+/// The initial estimate the configuration gives: the `d_init` values, zero for none or for
+/// `"model"` (which the first observation then supplies).
+pub(crate) fn initial<const N: usize>(shared: &SharedConfig) -> SVector<f64, N> {
+    shared
+        .d_init
+        .as_ref()
+        .and_then(|d| d.values())
+        .map_or(SVector::zeros(), SVector::from_column_slice)
 }
 
 /// What an estimator returns at a step.
@@ -64,6 +80,11 @@ pub trait Estimator<const N: usize, const K: usize>:
     fn reset(&mut self, shared: &SharedConfig);
     /// Checks a memory read back from a document against the configuration.
     fn check(&self, shared: &SharedConfig) -> Result<()>;
+    /// The poles of the estimation error's dynamics on the linear model with a constant
+    /// disturbance (each output's, listed once per output), for `diagnostics()`.
+    fn poles(shared: &SharedConfig) -> Vec<Complex<f64>>;
+    /// The estimate of `C D` the last committed step used (`d_init` before any step).
+    fn current(&self) -> SVector<f64, N>;
 }
 
 macro_rules! estimators {
@@ -108,6 +129,16 @@ macro_rules! estimators {
             pub fn reset(&mut self, shared: &SharedConfig) {
                 match self { $(AnyEstimator::$variant(e) => e.reset(shared),)* }
             }
+            /// The error dynamics' poles of the estimator `shared` chooses, once per output.
+            pub fn poles(shared: &SharedConfig) -> Vec<Complex<f64>> {
+                match shared.estimator {
+                    $(EstimatorKind::$variant => <$module::$est<N, K> as Estimator<N, K>>::poles(shared),)*
+                }
+            }
+            /// The estimate of `C D` the last committed step used.
+            pub fn current(&self) -> SVector<f64, N> {
+                match self { $(AnyEstimator::$variant(e) => e.current(),)* }
+            }
             pub fn check(&self, shared: &SharedConfig) -> Result<()> {
                 if self.kind() != shared.estimator {
                     return Err(Error::parameter("memory.estimator", format!(
@@ -122,4 +153,7 @@ macro_rules! estimators {
 
 estimators! {
     Delay => "delay", delay::Delay;
+    Ndob => "ndob", ndob::Ndob;
+    Eso => "eso", eso::Eso;
+    Kalman => "kalman", kalman::Kalman;
 }

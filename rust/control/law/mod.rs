@@ -57,6 +57,10 @@ pub const ALL_SHARED: &[&str] = &[
     "f_init",
     "max_condition",
     "estimator",
+    "observer_bandwidth",
+    "kalman_q",
+    "kalman_r",
+    "kalman_p0",
     "output_matrix",
 ];
 
