@@ -89,6 +89,35 @@ fn controller_step(c: &mut Criterion) {
     group.finish();
 }
 
+/// One DITSMPC step per disturbance estimator (`EstimatorKind::ALL`, docs/OBSERVERS.md "Cost"),
+/// on the fixed model and on `reference` (a new model every step), fed the recorded inputs.
+fn estimator_step(c: &mut Criterion) {
+    use ditsmpc::control::estimator::EstimatorKind;
+    let mut group = c.benchmark_group("estimator_step");
+    let method = Method::Ditsmpc;
+    let inputs = recorded_inputs(method, 1024);
+    for model in [ModelMode::Fixed, ModelMode::Reference] {
+        for &kind in EstimatorKind::ALL {
+            let mut config = config(method, model);
+            config.shared.estimator = kind;
+            let mut ctrl = Controller::new(Arm2::default(), config).expect("controller");
+            let mut i = 0;
+            let id = BenchmarkId::new(format!("{model:?}").to_lowercase(), kind.name());
+            group.bench_function(id, |b| {
+                b.iter(|| {
+                    let (s, r, rn) = &inputs[i];
+                    i += 1;
+                    if i == inputs.len() {
+                        i = 0;
+                    }
+                    black_box(ctrl.step(black_box(s), black_box(r), black_box(rn))).expect("step")
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
 /// Closed-loop steps: `run` (plant RK4 + controller + noise, no recording) over 3,000 steps of
 /// paper_main, reported per step (throughput = steps). For `reference` the models along the
 /// reference are prepared once, outside the timing, as `simulate` and `monte_carlo` do.
@@ -153,5 +182,5 @@ fn paper_main_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, controller_step, closed_loop_step, paper_main_run);
+criterion_group!(benches, controller_step, estimator_step, closed_loop_step, paper_main_run);
 criterion_main!(benches);

@@ -11,6 +11,7 @@
 //!   difference between two `n`, divided),
 //!
 //! and `<law>` one of `ditsmc`, `aditsmc`, `ditsmpc` (the stable preset; `fixed` at `q0 = 0`).
+//! The environment variable `DITSMPC_ESTIMATOR` (default `delay`) picks the estimator.
 //! `callgrind_annotate` then splits the count by function.
 
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
@@ -30,6 +31,9 @@ fn paper_main(duration: f64) -> ditsmpc::Result<Scenario> {
 
 fn controller(method: Method, model: ModelMode) -> ditsmpc::Result<Controller<Arm2, 2>> {
     let mut c = ControllerConfig::stable(method);
+    if let Ok(name) = std::env::var("DITSMPC_ESTIMATOR") {
+        c = c.with_overrides(&[("estimator".into(), serde_json::Value::String(name))])?;
+    }
     c.shared.model = model;
     c.shared.q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
     Controller::new(Arm2::default(), c)

@@ -242,6 +242,10 @@ macro_rules! plants {
             pub fn disturbance_estimate(&self) -> Vec<f64> {
                 match self { $(AnyController::$variant(c) => c.memory().estimator.current().as_slice().to_vec(),)* }
             }
+            /// The output `C A s + C B u` the last step's model predicted for the next step.
+            pub fn predicted_output(&self) -> Option<Vec<f64>> {
+                match self { $(AnyController::$variant(c) => c.memory().estimator.predicted().map(|p| p.as_slice().to_vec()),)* }
+            }
             pub fn user_model(&self) -> Option<(Vec<f64>, Vec<f64>)> {
                 match self { $(AnyController::$variant(c) => c.user_model().cloned(),)* }
             }

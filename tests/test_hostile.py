@@ -203,9 +203,14 @@ KEYWORD_VALUES = {
     "reach_rate": scalar,
     "reach_gain": scalar,
     "tau_max": st.one_of(vector(2, st.floats(0, 1e3)), st.just([math.inf, 5.0])),
-    "d_init": vector(2),
+    "d_init": st.one_of(vector(2), st.just("model"), st.just("x")),
     "f_init": vector(2),
     "max_condition": scalar,
+    "estimator": st.one_of(st.sampled_from(["delay", "ndob", "eso", "kalman", "x"]), junk),
+    "observer_bandwidth": st.one_of(st.none(), scalar),
+    "kalman_q": scalar,
+    "kalman_r": scalar,
+    "kalman_p0": st.one_of(st.none(), scalar),
 }
 keywords = st.dictionaries(st.sampled_from(sorted(KEYWORD_VALUES)), st.none(), max_size=5).flatmap(
     lambda d: st.fixed_dictionaries({k: KEYWORD_VALUES[k] for k in d})

@@ -360,6 +360,14 @@ impl PyController {
         self.inner.disturbance_estimate().into_pyarray(py)
     }
 
+    /// The output `C A s + C B u(t)` the last step's model predicted for `y(t+1)` without
+    /// disturbance (`None` before any step and for a law without a linear model): with it,
+    /// `y(t+1) - predicted_output` is the lumped disturbance `C D(t)` the estimate stood for.
+    #[getter]
+    fn predicted_output<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.predicted_output().map(|p| p.into_pyarray(py))
+    }
+
     /// One control step: `s` (n_states,) measured, `r` and `r_next` (2 n_joints,) reference
     /// samples; the torque (n_joints,). On error the memory is unchanged.
     fn step<'py>(

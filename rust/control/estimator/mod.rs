@@ -85,6 +85,9 @@ pub trait Estimator<const N: usize, const K: usize>:
     fn poles(shared: &SharedConfig) -> Vec<Complex<f64>>;
     /// The estimate of `C D` the last committed step used (`d_init` before any step).
     fn current(&self) -> SVector<f64, N>;
+    /// The output the last committed step's model predicted for the next step without
+    /// disturbance, `C A s + C B u` (`None` before any step).
+    fn predicted(&self) -> Option<SVector<f64, N>>;
 }
 
 macro_rules! estimators {
@@ -138,6 +141,10 @@ macro_rules! estimators {
             /// The estimate of `C D` the last committed step used.
             pub fn current(&self) -> SVector<f64, N> {
                 match self { $(AnyEstimator::$variant(e) => e.current(),)* }
+            }
+            /// The last committed step's prediction `C A s + C B u`.
+            pub fn predicted(&self) -> Option<SVector<f64, N>> {
+                match self { $(AnyEstimator::$variant(e) => e.predicted(),)* }
             }
             pub fn check(&self, shared: &SharedConfig) -> Result<()> {
                 if self.kind() != shared.estimator {

@@ -95,4 +95,8 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Ndob<N, K> {
     fn current(&self) -> SVector<f64, N> {
         self.current
     }
+
+    fn predicted(&self) -> Option<SVector<f64, N>> {
+        self.predicted
+    }
 }

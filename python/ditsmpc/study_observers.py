@@ -1,0 +1,234 @@
+"""``python -m ditsmpc study observers``: every law x every disturbance estimator x seven
+disturbance classes on the main reference, 2-DOF arm (docs/OBSERVERS.md).
+
+For each class and each seed a scenario is drawn (the white torque noise of ``paper_main`` is
+always there; deterministic disturbances get a random amplitude, frequency, phase or time per
+seed from ``numpy.random.default_rng([class index, seed])``), and every model-based law of the
+stable preset runs it with every estimator (``ditsmpc.ESTIMATORS``), the computed-torque law
+once as the model-exact baseline. Reported per cell: median and 5-95 % of MSE, IAFV and max |e|
+after settling over the successful seeds, the divergence rate, and (on the first
+``estimate_seeds`` seeds, by a replay of the run step by step in Python, checked to give the
+same torques) the estimate's own error: the RMS over ``t >= settling`` of
+``C D(t) - C D_hat(t)``, where ``C D(t) = y(t+1) - (C A s(t) + C B u(t))`` is the lumped
+disturbance the estimate stands for, known exactly in simulation.
+
+Assumptions of this study (not from the paper): 20 s runs on ``paper_main``'s reference (its
+first 20 s), settling after 5 s, event times uniform in [8, 12] s, the amplitudes below.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Tuple
+
+import numpy as np
+
+import ditsmpc
+from ditsmpc import Controller, Disturbance, Scenario, StepDisturbance, monte_carlo, simulate
+from ditsmpc.scenarios import paper_main
+
+DURATION = 20.0
+SETTLING = 5.0
+LAWS = ("ditsmc", "aditsmc", "ditsmpc")
+#: Every class with how its seeds are drawn (the ``sources`` of each scenario say the same).
+CLASSES: Dict[str, str] = {
+    "noise": "paper_main's white torque noise only (sigma = 0.025 N m, calibrated against Table 2)",
+    "sensor": "assumption: sensor noise N(0, (1e-4 rad)^2) on q and N(0, (1e-3 rad/s)^2) on q' besides the torque noise",
+    "constant": "assumption: constant torque U(-10, 10) N m per joint",
+    "sinusoid": "assumption: per joint a torque A sin(w t + phi), A ~ U(2, 10) N m, w ~ U(1, 10) rad/s, phi ~ U(0, 2 pi)",
+    "step": "assumption: per joint a torque step U(-10, 10) N m at t ~ U(8, 12) s",
+    "payload": "assumption: at t ~ U(8, 12) s the true arm's link-2 parameters q01, q02, g2 grow by a factor U(1.1, 1.5) "
+    "(a payload at the tip; v q01 > q02^2 holds up to 1.56)",
+    "friction": "assumption: viscous friction b ~ U(1, 5) N m s/rad and Coulomb friction c ~ U(0.5, 3) N m per joint in the true arm",
+}
+
+
+def scenario(kind: str, seed: int) -> Scenario:
+    """The scenario of class ``kind`` for ``seed`` (the torque noise seed is ``seed`` too)."""
+    rng = np.random.default_rng([list(CLASSES).index(kind), seed])
+    base = paper_main.replace(name=f"observers_{kind}", duration=DURATION, settling_time=SETTLING,
+                              sources=(("class", CLASSES[kind]),))
+    if kind == "noise":
+        return base
+    if kind == "sensor":
+        return base.replace(sensor_noise_q=1e-4, sensor_noise_dq=1e-3)
+    if kind == "constant":
+        return base.replace(constant_disturbance=tuple(rng.uniform(-10, 10, 2)))
+    if kind == "sinusoid":
+        return base.replace(sinusoidal_disturbances=tuple(
+            Disturbance(j, float(rng.uniform(2, 10)), float(rng.uniform(1, 10)), float(rng.uniform(0, 2 * math.pi))) for j in range(2)))
+    if kind == "step":
+        return base.replace(step_disturbances=tuple(
+            StepDisturbance(j, float(rng.uniform(-10, 10)), float(rng.uniform(8, 12))) for j in range(2)))
+    if kind == "payload":
+        arm = json.loads(ditsmpc.Arm2().to_json())
+        factor = float(rng.uniform(1.1, 1.5))
+        for name in ("q01", "q02", "g2"):
+            arm[name] *= factor
+        return base.replace(plant_change=(float(rng.uniform(8, 12)), json.dumps(arm)))
+    if kind == "friction":
+        return base.replace(friction_viscous=tuple(rng.uniform(1, 5, 2)), friction_coulomb=tuple(rng.uniform(0.5, 3, 2)))
+    raise ValueError(kind)
+
+
+def cells() -> List[Tuple[str, str]]:
+    """(law, estimator) pairs: every model-based law with every estimator, then ``ctc``."""
+    return [(law, est) for law in LAWS for est in ditsmpc.ESTIMATORS] + [("ctc", "-")]
+
+
+def controller(law: str, estimator: str) -> Controller:
+    if law == "ctc":
+        return Controller.stable("ctc")
+    return Controller.stable(law, estimator=estimator)
+
+
+def run_cell(law: str, estimator: str, kind: str, seeds: int) -> Dict[str, np.ndarray]:
+    """Per-seed metrics of one cell."""
+    c = controller(law, estimator)
+    if kind in ("noise", "sensor"):
+        mc = monte_carlo(c, scenario(kind, 0), seeds, progress=False)
+        return {"mse": mc.mse, "iafv": mc.iafv, "max_abs_error": mc.max_abs_error, "success": mc.success}
+    out: Dict[str, List[Any]] = {"mse": [], "iafv": [], "max_abs_error": [], "success": []}
+    for seed in range(seeds):
+        res = simulate(c, scenario(kind, seed), seed=seed)
+        for k in out:
+            out[k].append(getattr(res, k))
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def replay(law: str, estimator: str, sc: Scenario, seed: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The run of ``simulate`` replayed step by step: ``(t, C D(t), C D_hat(t))`` per step. The
+    applied disturbance is the one ``simulate`` recorded; without sensor noise the replay must
+    reproduce its torques exactly (checked). With sensor noise the measured state gets noise of
+    the same law drawn here (``numpy``, seeded by ``seed``), so the replay is its own run."""
+    c = controller(law, estimator)
+    rec = simulate(c, sc, seed=seed)
+    c = controller(law, estimator)
+    kappa = c.config["kappa"]
+    q_r, dq_r = sc.reference_samples()
+    s = np.concatenate([rec.q[0], rec.dq[0]])
+    rng = np.random.default_rng(seed)
+    n = len(rec.tau)
+    truth, estimate = np.zeros((n, 2)), np.zeros((n, 2))
+    sensor = sc.sensor_noise_q > 0 or sc.sensor_noise_dq > 0
+    before = ditsmpc.Arm2()
+    after = None if sc.plant_change is None else ditsmpc.Plant.from_json(sc.plant_change[1])
+    for k in range(n):
+        plant = after if after is not None and k * sc.Ts >= sc.plant_change[0] else before
+        measured = s.copy()
+        if sensor:
+            measured[:2] += sc.sensor_noise_q * rng.standard_normal(2)
+            measured[2:] += sc.sensor_noise_dq * rng.standard_normal(2)
+        tau = c.step(measured, np.r_[q_r[k], dq_r[k]], np.r_[q_r[k + 1], dq_r[k + 1]])
+        if not sensor and not np.array_equal(tau, rec.tau[k]):
+            raise AssertionError(f"replay differs from simulate at step {k}")
+        estimate[k] = c.disturbance_estimate
+        predicted = c.predicted_output
+        s = plant.step(s, tau + rec.d[k], sc.Ts, sc.substeps)
+        truth[k] = s[:2] + kappa * s[2:] - predicted
+    return np.arange(n) * sc.Ts, truth, estimate
+
+
+def summary(values: np.ndarray, success: np.ndarray) -> Dict[str, float]:
+    ok = values[success]
+    if len(ok) == 0:
+        return {"median": math.nan, "p5": math.nan, "p95": math.nan}
+    p5, med, p95 = np.percentile(ok, [5, 50, 95])
+    return {"median": float(med), "p5": float(p5), "p95": float(p95)}
+
+
+def main(out: str = "docs", seeds: int = 1000, estimate_seeds: int = 20, progress: bool = True,
+         with_figures: bool = True) -> List[Dict[str, Any]]:
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows: List[Dict[str, Any]] = []
+    start = time.perf_counter()
+    for kind in CLASSES:
+        for law, est in cells():
+            m = run_cell(law, est, kind, seeds)
+            row: Dict[str, Any] = {"class": kind, "law": law, "estimator": est, "seeds": seeds,
+                                   "divergence_rate": float(1.0 - np.mean(m["success"]))}
+            for metric in ("mse", "iafv", "max_abs_error"):
+                row[metric] = summary(m[metric], m["success"])
+            if law != "ctc":
+                errs = []
+                for seed in range(min(estimate_seeds, seeds)):
+                    sc = scenario(kind, seed)
+                    try:
+                        t, truth, estimate = replay(law, est, sc, seed)
+                    except ditsmpc.ParameterError:
+                        continue
+                    after = t >= SETTLING
+                    if after.any() and np.isfinite(truth[after]).all():
+                        errs.append(float(np.sqrt(np.mean((truth[after] - estimate[after]) ** 2))))
+                row["estimate_error_rms"] = summary(np.asarray(errs), np.ones(len(errs), bool)) | {"seeds": len(errs)}
+            rows.append(row)
+            if progress:
+                print(f"[{time.perf_counter() - start:7.1f} s] {kind:9s} {law:8s} {est:7s} "
+                      f"MSE {row['mse']['median']:.3e} IAFV {row['iafv']['median']:.3e} div {row['divergence_rate']:.3f}", flush=True)
+    (folder / "observers_results.json").write_text(json.dumps(rows, indent=1))
+    (folder / "observers_table.md").write_text(table(rows))
+    if with_figures:
+        figures(rows, folder)
+    return rows
+
+
+def _fmt(s: Dict[str, float]) -> str:
+    return f"{s['median']:.3g} [{s['p5']:.3g}, {s['p95']:.3g}]"
+
+
+def table(rows: List[Dict[str, Any]]) -> str:
+    lines = ["| class | law | estimator | MSE (rad^2) median [5 %, 95 %] | IAFV (N m) | max abs e after settling (rad) | divergence | estimate error RMS (rad) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        est = _fmt(r["estimate_error_rms"]) + f" ({r['estimate_error_rms']['seeds']} seeds)" if "estimate_error_rms" in r else "-"
+        lines.append(f"| {r['class']} | {r['law']} | {r['estimator']} | {_fmt(r['mse'])} | {_fmt(r['iafv'])} | "
+                     f"{_fmt(r['max_abs_error'])} | {r['divergence_rate']:.3f} | {est} |")
+    return "\n".join(lines) + "\n"
+
+
+def figures(rows: List[Dict[str, Any]], folder: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = list(CLASSES)
+    ests = list(ditsmpc.ESTIMATORS)
+    for metric, label in (("mse", "log10 median MSE (rad^2)"), ("iafv", "log10 median IAFV (N m)")):
+        fig, axes = plt.subplots(1, len(kinds), figsize=(3.0 * len(kinds), 3.2), constrained_layout=True)
+        for ax, kind in zip(axes, kinds):
+            grid = np.full((len(LAWS), len(ests)), np.nan)
+            for r in rows:
+                if r["class"] == kind and r["law"] in LAWS:
+                    grid[LAWS.index(r["law"]), ests.index(r["estimator"])] = math.log10(max(r[metric]["median"], 1e-300))
+            im = ax.imshow(grid, cmap="viridis")
+            for i in range(len(LAWS)):
+                for j in range(len(ests)):
+                    ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", color="w", fontsize=7)
+            ax.set_xticks(range(len(ests)), ests, rotation=45, fontsize=7)
+            ax.set_yticks(range(len(LAWS)), LAWS, fontsize=7)
+            ax.set_title(kind, fontsize=9)
+            fig.colorbar(im, ax=ax, shrink=0.6)
+        fig.suptitle(f"{label}: law x estimator per disturbance class (stable preset, 2-DOF arm)")
+        fig.savefig(folder / f"observers_heatmap_{metric}.png", dpi=110)
+        plt.close(fig)
+    fig, axes = plt.subplots(len(kinds), 1, figsize=(9, 2.0 * len(kinds)), constrained_layout=True, sharex=True)
+    for ax, kind in zip(axes, kinds):
+        sc = scenario(kind, 0)
+        for est, color in zip(ests, ("k", "C0", "C1", "C2")):
+            try:
+                t, truth, estimate = replay("ditsmpc", est, sc, 0)
+            except ditsmpc.ParameterError:
+                continue
+            ax.plot(t, truth[:, 0], color=color, lw=0.6, ls=":", label=f"C D, {est} run")
+            ax.plot(t, estimate[:, 0], color=color, lw=0.8, label=f"estimate, {est}")
+        ax.set_ylabel(f"{kind}\njoint 1 (rad)", fontsize=8)
+    axes[0].legend(fontsize=6, ncol=4)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("DITSMPC (stable): the lumped disturbance C D (dotted) and its estimate, seed 0 of each class")
+    fig.savefig(folder / "observers_estimates.png", dpi=110)
+    plt.close(fig)
