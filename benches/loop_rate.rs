@@ -182,5 +182,11 @@ fn paper_main_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, controller_step, estimator_step, closed_loop_step, paper_main_run);
+criterion_group!(
+    benches,
+    controller_step,
+    estimator_step,
+    closed_loop_step,
+    paper_main_run
+);
 criterion_main!(benches);

@@ -378,7 +378,10 @@ impl Scenario {
         };
         let documents = [
             ("true_plant", self.true_plant.as_ref()),
-            ("plant_change.plant", self.plant_change.as_ref().map(|c| &c.plant)),
+            (
+                "plant_change.plant",
+                self.plant_change.as_ref().map(|c| &c.plant),
+            ),
         ];
         for (name, doc) in documents {
             let Some(doc) = doc else { continue };
@@ -684,8 +687,12 @@ impl Scenario {
             v.as_ref()
                 .map_or(SVector::zeros(), |v| SVector::from_column_slice(v))
         };
-        (self.friction_viscous.is_some() || self.friction_coulomb.is_some())
-            .then(|| (vector(&self.friction_viscous), vector(&self.friction_coulomb)))
+        (self.friction_viscous.is_some() || self.friction_coulomb.is_some()).then(|| {
+            (
+                vector(&self.friction_viscous),
+                vector(&self.friction_coulomb),
+            )
+        })
     }
 
     /// The friction torque `-b q' - c sign(q')` at joint velocity `dq` (N m).

@@ -255,80 +255,91 @@ where
         }
     };
     let steps_to_run = if failure.is_some() { 0 } else { n_steps };
-    for k in 0..steps_to_run {
-        let plant = match &plant_after {
-            Some(p) if k >= switch_at => p,
-            _ => plant,
-        };
-        countdown -= 1;
-        if countdown == 0 {
-            countdown = check_every;
-            if cancel.load(Ordering::Relaxed) {
-                cancelled = true;
-                break;
+    // Two segments, before and after the plant change, so that the plant stays a loop
+    // invariant of each (choosing it per step costs the default path ~2 %).
+    let switch_at = switch_at.min(steps_to_run);
+    let segments = [
+        (plant, 0..switch_at),
+        (
+            plant_after.as_ref().unwrap_or(plant),
+            switch_at..steps_to_run,
+        ),
+    ];
+    'segments: for (plant, range) in segments {
+        for k in range {
+            countdown -= 1;
+            if countdown == 0 {
+                countdown = check_every;
+                if cancel.load(Ordering::Relaxed) {
+                    cancelled = true;
+                    break 'segments;
+                }
             }
-        }
-        let r_next = scenario.reference_at::<N>(k + 1);
-        // Draw order per step: sensor noise on q, on q' (when enabled), then torque noise.
-        let mut measured = s;
-        if scenario.sensor_noise_q > 0.0 {
-            let noise =
-                SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_q * normal(&mut rng));
-            measured.column_mut(P::POSITION_BLOCK).add_assign(&noise);
-        }
-        if scenario.sensor_noise_dq > 0.0 {
-            let noise =
-                SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_dq * normal(&mut rng));
-            measured.column_mut(P::VELOCITY_BLOCK).add_assign(&noise);
-        }
-        let out = match models {
-            Some(m) => ctrl.step_with_model(&measured, &r, &r_next, &m[k]),
-            None => ctrl.step(&measured, &r, &r_next),
-        };
-        let out = match out {
-            Ok(o) => o,
-            Err(err) => {
-                failure = Some((k, format!("controller failed at step {k}: {err}")));
-                break;
+            let r_next = scenario.reference_at::<N>(k + 1);
+            // Draw order per step: sensor noise on q, on q' (when enabled), then torque noise.
+            let mut measured = s;
+            if scenario.sensor_noise_q > 0.0 {
+                let noise =
+                    SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_q * normal(&mut rng));
+                measured.column_mut(P::POSITION_BLOCK).add_assign(&noise);
             }
-        };
-        let mut d = scenario.deterministic_disturbance::<N>(k);
-        if scenario.torque_noise_sigma > 0.0 {
-            d += SVector::<f64, N>::from_fn(|_, _| scenario.torque_noise_sigma * normal(&mut rng));
+            if scenario.sensor_noise_dq > 0.0 {
+                let noise =
+                    SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_dq * normal(&mut rng));
+                measured.column_mut(P::VELOCITY_BLOCK).add_assign(&noise);
+            }
+            let out = match models {
+                Some(m) => ctrl.step_with_model(&measured, &r, &r_next, &m[k]),
+                None => ctrl.step(&measured, &r, &r_next),
+            };
+            let out = match out {
+                Ok(o) => o,
+                Err(err) => {
+                    failure = Some((k, format!("controller failed at step {k}: {err}")));
+                    break 'segments;
+                }
+            };
+            let mut d = scenario.deterministic_disturbance::<N>(k);
+            if scenario.torque_noise_sigma > 0.0 {
+                d += SVector::<f64, N>::from_fn(|_, _| {
+                    scenario.torque_noise_sigma * normal(&mut rng)
+                });
+            }
+            if let Some(f) = &friction {
+                d += Scenario::friction_torque(f, &plant.link(&s).dq);
+            }
+            let next = plant.step(&s, &(out.tau + d), ts, scenario.substeps);
+            if !all_finite(&next) || next.amax() > scenario.divergence_bound {
+                failure = Some((
+                    k,
+                    format!(
+                        "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
+                        k as f64 * ts,
+                        scenario.divergence_bound
+                    ),
+                ));
+                break 'segments;
+            }
+            let e = plant.link(&s).q - r.q;
+            acc.push(
+                &e,
+                &out.tau,
+                k as f64 * ts >= scenario.settling_time - 1e-12,
+            );
+            if let Some(t) = traj.as_mut() {
+                let link = plant.link(&next);
+                t.q.extend(link.q.iter());
+                t.dq.extend(link.dq.iter());
+                t.tau.extend(out.tau.iter());
+                t.d.extend(d.iter());
+                t.e.extend(e.iter());
+                t.h.extend(out.h.iter());
+            }
+            s = next;
+            r = r_next;
         }
-        if let Some(f) = &friction {
-            d += Scenario::friction_torque(f, &plant.link(&s).dq);
-        }
-        let next = plant.step(&s, &(out.tau + d), ts, scenario.substeps);
-        if !all_finite(&next) || next.amax() > scenario.divergence_bound {
-            failure = Some((
-                k,
-                format!(
-                    "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
-                    k as f64 * ts,
-                    scenario.divergence_bound
-                ),
-            ));
-            break;
-        }
-        let e = plant.link(&s).q - r.q;
-        acc.push(
-            &e,
-            &out.tau,
-            k as f64 * ts >= scenario.settling_time - 1e-12,
-        );
-        if let Some(t) = traj.as_mut() {
-            let link = plant.link(&next);
-            t.q.extend(link.q.iter());
-            t.dq.extend(link.dq.iter());
-            t.tau.extend(out.tau.iter());
-            t.d.extend(d.iter());
-            t.e.extend(e.iter());
-            t.h.extend(out.h.iter());
-        }
-        s = next;
-        r = r_next;
     }
+
     let (success, message, failed_step) = match failure {
         None => (true, format!("completed {n_steps} steps"), None),
         Some((k, m)) => (false, m, Some(k)),

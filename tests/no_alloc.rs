@@ -14,7 +14,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use ditsmpc::config::{ControllerConfig, Method, ModelMode};
+use ditsmpc::config::{ControllerConfig, DInit, Method, ModelMode};
+use ditsmpc::control::estimator::EstimatorKind;
 use ditsmpc::scenario::{Reference, Scenario};
 use ditsmpc::simulate::{prepare, run, thread_pool};
 use ditsmpc::{Arm2, Controller, FullState, State};
@@ -86,7 +87,10 @@ const LAWS: &[Method] = Method::ALL;
 fn scenario(duration: f64, extras: bool) -> Scenario {
     let extra = if extras {
         r#", "sensor_noise_q": 1e-5, "sensor_noise_dq": 1e-4, "constant_disturbance": [0.1, -0.1],
-            "sinusoidal_disturbances": [{"joint": 0, "amplitude": 0.2, "omega": 1.0}, {"joint": 1, "amplitude": 0.1, "omega": 2.0, "phase": 0.5}]"#
+            "sinusoidal_disturbances": [{"joint": 0, "amplitude": 0.2, "omega": 1.0}, {"joint": 1, "amplitude": 0.1, "omega": 2.0, "phase": 0.5}],
+            "step_disturbances": [{"joint": 1, "amplitude": 0.3, "time": 0.5}],
+            "friction_viscous": [0.5, 0.2], "friction_coulomb": [0.1, 0.2],
+            "plant_change": {"time": 0.7, "plant": {"kind": "arm2", "n_joints": 2, "v": 13.33, "q01": 9.5, "q02": 9.0, "g": 9.8, "g1": 15.0, "g2": 9.0}}"#
     } else {
         ""
     };
@@ -130,11 +134,20 @@ fn controller_step_does_not_allocate() {
     // Inputs are prepared outside the counted region.
     let data: Vec<_> = (0..steps).map(|k| inputs(&sc, k)).collect();
     for model in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
-        for &method in LAWS {
-            let mut ctrl = controller(method, model);
-            // Also without `q0`: the fixed model is then made at the first step.
-            let mut lazy =
-                Controller::new(Arm2::default(), config(method, model, None)).expect("controller");
+        for (&method, &kind) in LAWS
+            .iter()
+            .flat_map(|m| EstimatorKind::ALL.iter().map(move |k| (m, k)))
+        {
+            let q0 = (model == ModelMode::Fixed).then(|| vec![0.0, 0.0]);
+            let mut with_q0 = config(method, model, q0);
+            with_q0.shared.estimator = kind;
+            let mut ctrl = Controller::new(Arm2::default(), with_q0).expect("controller");
+            // Also without `q0`: the fixed model is then made at the first step (and with
+            // `d_init = "model"`, computed there too).
+            let mut without = config(method, model, None);
+            without.shared.estimator = kind;
+            without.shared.d_init = Some(DInit::Model);
+            let mut lazy = Controller::new(Arm2::default(), without).expect("controller");
             let (n, ()) = allocations(|| {
                 for (s, r, rn) in &data {
                     ctrl.step(s, r, rn).expect("step");

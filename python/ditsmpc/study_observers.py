@@ -115,9 +115,10 @@ def replay(law: str, estimator: str, sc: Scenario, seed: int) -> Tuple[np.ndarra
     truth, estimate = np.zeros((n, 2)), np.zeros((n, 2))
     sensor = sc.sensor_noise_q > 0 or sc.sensor_noise_dq > 0
     before = ditsmpc.Arm2()
-    after = None if sc.plant_change is None else ditsmpc.Plant.from_json(sc.plant_change[1])
+    after = before if sc.plant_change is None else ditsmpc.Plant.from_json(sc.plant_change[1])
+    switch = math.inf if sc.plant_change is None else sc.plant_change[0]
     for k in range(n):
-        plant = after if after is not None and k * sc.Ts >= sc.plant_change[0] else before
+        plant = after if k * sc.Ts >= switch else before
         measured = s.copy()
         if sensor:
             measured[:2] += sc.sensor_noise_q * rng.standard_normal(2)

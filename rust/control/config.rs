@@ -275,7 +275,10 @@ impl ControllerConfig {
             check_non_negative("integral_scale", s)?;
         }
         check_positive("max_condition", c.max_condition)?;
-        let d_init = c.d_init.as_ref().and_then(|d| d.values().map(<[f64]>::to_vec));
+        let d_init = c
+            .d_init
+            .as_ref()
+            .and_then(|d| d.values().map(<[f64]>::to_vec));
         for (name, list) in [("q0", &c.q0), ("d_init", &d_init), ("f_init", &c.f_init)] {
             if let Some(v) = list {
                 crate::error::check_len(name, v, n)?;
@@ -299,7 +302,9 @@ impl ControllerConfig {
 
     /// The bandwidth of `ndob` and `eso` in force: the one given, else `0.5 / Ts`.
     pub fn observer_bandwidth(&self) -> f64 {
-        self.shared.observer_bandwidth.unwrap_or(0.5 / self.shared.ts)
+        self.shared
+            .observer_bandwidth
+            .unwrap_or(0.5 / self.shared.ts)
     }
 
     /// The estimators' keywords, whichever estimator is chosen (a document stays valid when

@@ -289,16 +289,11 @@ where
         let Some(model) = model else {
             return self.advance_without_model(s, r, r_next, &(y - y_r));
         };
-        let model_initial = (self.model_init && mem.steps == 0).then(|| {
-            let (_, g) = self.plant.equilibrium(&self.plant.link(s).q);
-            y - model.output.predict(s, &g)
-        });
-        let estimate = mem.estimator.update(&Observation {
+        let estimate = estimator.update(&Observation {
             s,
             y: &y,
             last_input: mem.last_tau.as_ref(),
             model,
-            model_initial,
         });
         // A filtered state, if the estimator makes one, replaces the measured state.
         let (s, y) = match &estimate.state {

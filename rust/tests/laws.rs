@@ -173,7 +173,8 @@ fn each_law_matches_two_hand_computed_steps() {
     for c in cases {
         let mut ctrl = controller(c.clone());
         let f_init = DVector::from_column_slice(c.shared.f_init.as_ref().unwrap());
-        let d_init = DVector::from_column_slice(c.shared.d_init.as_ref().and_then(|d| d.values()).unwrap());
+        let d_init =
+            DVector::from_column_slice(c.shared.d_init.as_ref().and_then(|d| d.values()).unwrap());
         // Step 0: the estimate is d_init and the innovation zero.
         let (u0, pred0, f0) = by_hand(&c, &s0, &r0, &r1, &f_init, &d_init, &DVector::zeros(2));
         let out0 = ctrl.step(&st(&s0).full(), &st(&r0), &st(&r1)).unwrap();

@@ -65,7 +65,12 @@ fn errors(mut c: Controller<Arm2, 2>, steps: usize) -> (Vec<Vector2<f64>>, Vecto
     (out, cd)
 }
 
-fn assert_sequence(name: &str, got: &[Vector2<f64>], want: impl Fn(usize) -> Vector2<f64>, scale: f64) {
+fn assert_sequence(
+    name: &str,
+    got: &[Vector2<f64>],
+    want: impl Fn(usize) -> Vector2<f64>,
+    scale: f64,
+) {
     for (k, g) in got.iter().enumerate() {
         let w = want(k);
         assert!(
@@ -83,14 +88,30 @@ fn the_delay_estimate_is_exact_after_one_step() {
         let c = controller(method, &[("d_init", json!(D_INIT))]);
         let (e, cd) = errors(c, 300);
         let e0 = cd - Vector2::from(D_INIT);
-        assert_sequence("delay", &e, |k| if k == 0 { e0 } else { Vector2::zeros() }, e0.amax());
+        assert_sequence(
+            "delay",
+            &e,
+            |k| if k == 0 { e0 } else { Vector2::zeros() },
+            e0.amax(),
+        );
     }
 }
 
 #[test]
 fn the_ndob_error_decays_as_one_minus_w_ts_to_the_power_t() {
-    for (method, w) in [(Method::Ditsmpc, 20.0), (Method::Ditsmc, 150.0), (Method::Aditsmc, 50.0)] {
-        let c = controller(method, &[("estimator", json!("ndob")), ("observer_bandwidth", json!(w)), ("d_init", json!(D_INIT))]);
+    for (method, w) in [
+        (Method::Ditsmpc, 20.0),
+        (Method::Ditsmc, 150.0),
+        (Method::Aditsmc, 50.0),
+    ] {
+        let c = controller(
+            method,
+            &[
+                ("estimator", json!("ndob")),
+                ("observer_bandwidth", json!(w)),
+                ("d_init", json!(D_INIT)),
+            ],
+        );
         let (e, cd) = errors(c, 300);
         let e0 = cd - Vector2::from(D_INIT);
         let pole: f64 = 1.0 - w * TS;
@@ -100,8 +121,19 @@ fn the_ndob_error_decays_as_one_minus_w_ts_to_the_power_t() {
 
 #[test]
 fn the_eso_error_follows_its_double_pole() {
-    for (method, w) in [(Method::Ditsmpc, 20.0), (Method::Ditsmc, 150.0), (Method::Aditsmc, 50.0)] {
-        let c = controller(method, &[("estimator", json!("eso")), ("observer_bandwidth", json!(w)), ("d_init", json!(D_INIT))]);
+    for (method, w) in [
+        (Method::Ditsmpc, 20.0),
+        (Method::Ditsmc, 150.0),
+        (Method::Aditsmc, 50.0),
+    ] {
+        let c = controller(
+            method,
+            &[
+                ("estimator", json!("eso")),
+                ("observer_bandwidth", json!(w)),
+                ("d_init", json!(D_INIT)),
+            ],
+        );
         let (e, cd) = errors(c, 300);
         let e0 = cd - Vector2::from(D_INIT);
         // Error state [e, Ts v_hat error]: e(t) = (1 - 2g) e - Ts v, Ts v(t) = g^2 e + Ts v
@@ -109,7 +141,9 @@ fn the_eso_error_follows_its_double_pole() {
         let g = w * TS;
         let beta = 1.0 - g;
         let m = Matrix2::new(1.0 - 2.0 * g, -1.0, g * g, 1.0);
-        assert!((m.trace() - 2.0 * beta).abs() < 1e-15 && (m.determinant() - beta * beta).abs() < 1e-15);
+        assert!(
+            (m.trace() - 2.0 * beta).abs() < 1e-15 && (m.determinant() - beta * beta).abs() < 1e-15
+        );
         let closed = |k: usize| -> Matrix2<f64> {
             // (M - beta I)^2 = 0 for a double eigenvalue (Cayley-Hamilton).
             if k == 0 {
@@ -136,14 +170,36 @@ fn the_kalman_error_follows_the_riccati_gains() {
     // Steady state: P = (q + sqrt(q^2 + 4 q r)) / 2, K = P / (P + r).
     let p = (q + (q * q + 4.0 * q * r).sqrt()) / 2.0;
     let k_inf = p / (p + r);
-    let c = controller(Method::Ditsmpc, &[("estimator", json!("kalman")), ("kalman_q", json!(q)), ("kalman_r", json!(r)), ("d_init", json!(D_INIT))]);
+    let c = controller(
+        Method::Ditsmpc,
+        &[
+            ("estimator", json!("kalman")),
+            ("kalman_q", json!(q)),
+            ("kalman_r", json!(r)),
+            ("d_init", json!(D_INIT)),
+        ],
+    );
     let (e, cd) = errors(c, 300);
     let e0 = cd - Vector2::from(D_INIT);
-    assert_sequence("kalman steady", &e, |k| e0 * (1.0 - k_inf).powi(k as i32), e0.amax());
+    assert_sequence(
+        "kalman steady",
+        &e,
+        |k| e0 * (1.0 - k_inf).powi(k as i32),
+        e0.amax(),
+    );
     // Time-varying from P0: the error is multiplied by 1 - K_j, K_j = P_j / (P_j + r),
     // P_{j+1} = P_j r / (P_j + r) + q.
     let p0 = 1e-6;
-    let c = controller(Method::Ditsmc, &[("estimator", json!("kalman")), ("kalman_q", json!(q)), ("kalman_r", json!(r)), ("kalman_p0", json!(p0)), ("d_init", json!(D_INIT))]);
+    let c = controller(
+        Method::Ditsmc,
+        &[
+            ("estimator", json!("kalman")),
+            ("kalman_q", json!(q)),
+            ("kalman_r", json!(r)),
+            ("kalman_p0", json!(p0)),
+            ("d_init", json!(D_INIT)),
+        ],
+    );
     let (e, _) = errors(c, 300);
     let mut factors = vec![1.0];
     let mut pj = p0;
@@ -158,11 +214,20 @@ fn the_kalman_error_follows_the_riccati_gains() {
 #[test]
 fn diagnostics_report_the_observer_poles() {
     for (estimator, count, pole) in [("delay", 2, 0.0), ("ndob", 2, 0.6), ("eso", 4, 0.6)] {
-        let c = controller(Method::Ditsmpc, &[("estimator", json!(estimator)), ("observer_bandwidth", json!(40.0))]);
+        let c = controller(
+            Method::Ditsmpc,
+            &[
+                ("estimator", json!(estimator)),
+                ("observer_bandwidth", json!(40.0)),
+            ],
+        );
         let poles = c.diagnostics(None).unwrap().observer_poles;
         assert_eq!(poles.len(), count, "{estimator}");
         for z in poles {
-            assert!((z.re - pole).abs() < 1e-12 && z.im == 0.0, "{estimator}: {z}");
+            assert!(
+                (z.re - pole).abs() < 1e-12 && z.im == 0.0,
+                "{estimator}: {z}"
+            );
         }
     }
 }
@@ -170,22 +235,40 @@ fn diagnostics_report_the_observer_poles() {
 #[test]
 fn a_bandwidth_beyond_the_stability_limit_is_refused_with_the_limit() {
     for w in [200.0, 1e6, -1.0, 0.0] {
-        let config = ControllerConfig::stable(Method::Ditsmpc)
-            .with_overrides(&[("estimator".into(), json!("eso")), ("observer_bandwidth".into(), json!(w))]);
-        let err = config.and_then(|c| Controller::new(Arm2::default(), c)).unwrap_err().to_string();
+        let config = ControllerConfig::stable(Method::Ditsmpc).with_overrides(&[
+            ("estimator".into(), json!("eso")),
+            ("observer_bandwidth".into(), json!(w)),
+        ]);
+        let err = config
+            .and_then(|c| Controller::new(Arm2::default(), c))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("observer_bandwidth"), "{err}");
         if w > 0.0 {
             assert!(err.contains("200"), "the largest stable value: {err}");
         }
     }
     let just_below = ControllerConfig::stable(Method::Ditsmpc)
-        .with_overrides(&[("estimator".into(), json!("ndob")), ("observer_bandwidth".into(), json!(199.9))])
+        .with_overrides(&[
+            ("estimator".into(), json!("ndob")),
+            ("observer_bandwidth".into(), json!(199.9)),
+        ])
         .unwrap();
     Controller::new(Arm2::default(), just_below).unwrap();
-    for (name, v) in [("kalman_q", 0.0), ("kalman_r", -1e-9), ("kalman_p0", 0.0), ("kalman_q", f64::NAN)] {
-        let config = ControllerConfig::stable(Method::Ditsmpc)
-            .with_overrides(&[("estimator".into(), json!("kalman")), (name.into(), json!(v))]);
-        let err = config.and_then(|c| Controller::new(Arm2::default(), c)).unwrap_err().to_string();
+    for (name, v) in [
+        ("kalman_q", 0.0),
+        ("kalman_r", -1e-9),
+        ("kalman_p0", 0.0),
+        ("kalman_q", f64::NAN),
+    ] {
+        let config = ControllerConfig::stable(Method::Ditsmpc).with_overrides(&[
+            ("estimator".into(), json!("kalman")),
+            (name.into(), json!(v)),
+        ]);
+        let err = config
+            .and_then(|c| Controller::new(Arm2::default(), c))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains(name) || v.is_nan(), "{name} = {v}: {err}");
     }
 }

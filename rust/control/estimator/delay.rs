@@ -2,8 +2,8 @@
 //! `D(t-1) = s(t) - A s(t-1) - B u(t-1)`, used in place of `D(t)`. The laws only ever see it
 //! through the output, `C D`, so that is what is kept: the measured output minus the output
 //! the model predicted for it. Before any prediction exists (the first step) the estimate is
-//! `d_init` (`C D(-1)`, [unspecified]: zero by default; `"model"`: the observation's
-//! `model_initial`), and the innovation at the first step is zero.
+//! `d_init` (`C D(-1)`, [unspecified]: zero by default; `"model"`: `start_from`), and the
+//! innovation at the first step is zero.
 
 use nalgebra::{Complex, SVector};
 use serde::{Deserialize, Serialize};
@@ -41,16 +41,13 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
 
     #[inline(always)]
     fn update(&self, obs: &Observation<'_, N, K>) -> Estimate<N, K> {
-        let (current, innovation) = match self.predicted {
-            Some(p) => {
-                let current = obs.y - p;
-                (current, current - self.current)
-            }
-            None => (obs.model_initial.unwrap_or(self.current), SVector::zeros()),
+        let current = match self.predicted {
+            Some(p) => obs.y - p,
+            None => self.current,
         };
         Estimate {
             cd: current,
-            innovation,
+            innovation: current - self.current,
             state: None,
         }
     }
@@ -94,6 +91,10 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
 
     fn current(&self) -> SVector<f64, N> {
         self.current
+    }
+
+    fn start_from(&mut self, cd: SVector<f64, N>) {
+        self.current = cd;
     }
 
     fn predicted(&self) -> Option<SVector<f64, N>> {

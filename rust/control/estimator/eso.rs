@@ -72,7 +72,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Eso<N, K> {
                 let cd = self.current + self.rate * self.ts + eps * self.gain;
                 (cd, cd - self.current)
             }
-            None => (obs.model_initial.unwrap_or(self.current), SVector::zeros()),
+            None => (self.current, SVector::zeros()),
         };
         Estimate {
             cd,
@@ -85,7 +85,12 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Eso<N, K> {
     /// (`innovation = Ts v + (l1 + Ts l2) eps`), so that nothing but the estimate crosses
     /// from `update` to `commit`.
     #[inline(always)]
-    fn commit(&mut self, estimate: &Estimate<N, K>, _u: &SVector<f64, N>, predicted: &SVector<f64, N>) {
+    fn commit(
+        &mut self,
+        estimate: &Estimate<N, K>,
+        _u: &SVector<f64, N>,
+        predicted: &SVector<f64, N>,
+    ) {
         if self.predicted.is_some() {
             self.rate += (estimate.innovation - self.rate * self.ts) * self.rate_gain;
         }
@@ -100,7 +105,9 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Eso<N, K> {
     }
 
     fn check(&self, shared: &SharedConfig) -> Result<()> {
-        if self.initial != initial::<N>(shared) || (self.ts, self.gain, self.rate_gain) != gains(shared) {
+        if self.initial != initial::<N>(shared)
+            || (self.ts, self.gain, self.rate_gain) != gains(shared)
+        {
             return Err(Error::parameter(
                 "memory.estimator",
                 "its gains or initial estimate differ from the configuration's \
@@ -123,6 +130,10 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Eso<N, K> {
 
     fn current(&self) -> SVector<f64, N> {
         self.current
+    }
+
+    fn start_from(&mut self, cd: SVector<f64, N>) {
+        self.current = cd;
     }
 
     fn predicted(&self) -> Option<SVector<f64, N>> {

@@ -62,7 +62,10 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Kalman<N, K> {
         if !(gain.is_finite() && gain > 0.0) {
             return Err(Error::parameter(
                 "kalman_r",
-                format!("kalman_r / kalman_q = {:e} is out of range: the steady-state gain is {gain}", r / q),
+                format!(
+                    "kalman_r / kalman_q = {:e} is out of range: the steady-state gain is {gain}",
+                    r / q
+                ),
             ));
         }
         let initial = initial(shared);
@@ -84,7 +87,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Kalman<N, K> {
                 let cd = self.current + (obs.y - p - self.current) * self.gain();
                 (cd, cd - self.current)
             }
-            None => (obs.model_initial.unwrap_or(self.current), SVector::zeros()),
+            None => (self.current, SVector::zeros()),
         };
         Estimate {
             cd,
@@ -94,7 +97,12 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Kalman<N, K> {
     }
 
     #[inline(always)]
-    fn commit(&mut self, estimate: &Estimate<N, K>, _u: &SVector<f64, N>, predicted: &SVector<f64, N>) {
+    fn commit(
+        &mut self,
+        estimate: &Estimate<N, K>,
+        _u: &SVector<f64, N>,
+        predicted: &SVector<f64, N>,
+    ) {
         if self.steady.is_none() && self.predicted.is_some() {
             self.variance = self.gain() * self.r + self.q;
         }
@@ -141,6 +149,10 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Kalman<N, K> {
 
     fn current(&self) -> SVector<f64, N> {
         self.current
+    }
+
+    fn start_from(&mut self, cd: SVector<f64, N>) {
+        self.current = cd;
     }
 
     fn predicted(&self) -> Option<SVector<f64, N>> {

@@ -30,9 +30,6 @@ pub struct Observation<'a, const N: usize, const K: usize> {
     pub last_input: Option<&'a SVector<f64, N>>,
     /// The model this step uses.
     pub model: &'a PreparedModel<N, K>,
-    /// At the first step with `d_init = "model"` only: the initial estimate
-    /// `C s - C A s - C B G(q)` at the measured state (config.rs, `DInit::Model`).
-    pub model_initial: Option<SVector<f64, N>>,
 }
 
 /// The initial estimate the configuration gives: the `d_init` values, zero for none or for
@@ -85,6 +82,9 @@ pub trait Estimator<const N: usize, const K: usize>:
     fn poles(shared: &SharedConfig) -> Vec<Complex<f64>>;
     /// The estimate of `C D` the last committed step used (`d_init` before any step).
     fn current(&self) -> SVector<f64, N>;
+    /// Makes `cd` the estimate before the first step (`d_init = "model"`, computed by the
+    /// controller at its first step on a copy of the estimator).
+    fn start_from(&mut self, cd: SVector<f64, N>);
     /// The output the last committed step's model predicted for the next step without
     /// disturbance, `C A s + C B u` (`None` before any step).
     fn predicted(&self) -> Option<SVector<f64, N>>;
@@ -141,6 +141,12 @@ macro_rules! estimators {
             /// The estimate of `C D` the last committed step used.
             pub fn current(&self) -> SVector<f64, N> {
                 match self { $(AnyEstimator::$variant(e) => e.current(),)* }
+            }
+            /// A copy whose estimate before the first step is `cd` (`d_init = "model"`).
+            pub fn starting_from(&self, cd: SVector<f64, N>) -> Self {
+                let mut copy = *self;
+                match &mut copy { $(AnyEstimator::$variant(e) => e.start_from(cd),)* }
+                copy
             }
             /// The last committed step's prediction `C A s + C B u`.
             pub fn predicted(&self) -> Option<SVector<f64, N>> {

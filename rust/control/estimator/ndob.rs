@@ -53,7 +53,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Ndob<N, K> {
                 let cd = self.current + (obs.y - p - self.current) * self.gain;
                 (cd, cd - self.current)
             }
-            None => (obs.model_initial.unwrap_or(self.current), SVector::zeros()),
+            None => (self.current, SVector::zeros()),
         };
         Estimate {
             cd,
@@ -63,7 +63,12 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Ndob<N, K> {
     }
 
     #[inline(always)]
-    fn commit(&mut self, estimate: &Estimate<N, K>, _u: &SVector<f64, N>, predicted: &SVector<f64, N>) {
+    fn commit(
+        &mut self,
+        estimate: &Estimate<N, K>,
+        _u: &SVector<f64, N>,
+        predicted: &SVector<f64, N>,
+    ) {
         self.current = estimate.cd;
         self.predicted = Some(*predicted);
     }
@@ -94,6 +99,10 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Ndob<N, K> {
 
     fn current(&self) -> SVector<f64, N> {
         self.current
+    }
+
+    fn start_from(&mut self, cd: SVector<f64, N>) {
+        self.current = cd;
     }
 
     fn predicted(&self) -> Option<SVector<f64, N>> {
