@@ -289,6 +289,16 @@ where
         let Some(model) = model else {
             return self.advance_without_model(s, r, r_next, &(y - y_r));
         };
+        // `d_init = "model"`: at the first step only, a copy of the estimator starts from
+        // `C s - C A s - C B G(q)` (config.rs, `DInit::Model`).
+        let first;
+        let estimator = if self.model_init && mem.steps == 0 {
+            let (_, g) = self.plant.equilibrium(&self.plant.link(s).q);
+            first = mem.estimator.starting_from(y - model.output.predict(s, &g));
+            &first
+        } else {
+            &mem.estimator
+        };
         let estimate = estimator.update(&Observation {
             s,
             y: &y,
