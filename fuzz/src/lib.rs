@@ -181,7 +181,11 @@ pub fn config(b: &mut Bytes<'_>) -> ControllerConfig {
             .map(|v| v.into_iter().map(f64::abs).collect());
     }
     if on(16) {
-        s.d_init = b.opt_list(1e-3);
+        s.d_init = if b.one_in(4) {
+            Some(ditsmpc::config::DInit::Model)
+        } else {
+            b.opt_list(1e-3).map(ditsmpc::config::DInit::Values)
+        };
     }
     if on(17) {
         s.f_init = b.opt_list(1e-2);
@@ -472,6 +476,18 @@ pub fn scenario(b: &mut Bytes<'_>) -> Scenario {
             None
         },
         sinusoidal_disturbances,
+        step_disturbances: if b.one_in(4) {
+            vec![ditsmpc::scenario::StepDisturbance {
+                joint: b.count(0, 2),
+                amplitude: x(b, 1.0),
+                time: x(b, 0.5).abs(),
+            }]
+        } else {
+            Vec::new()
+        },
+        friction_viscous: b.one_in(4).then(|| list(b, &x, 2, 1.0)),
+        friction_coulomb: b.one_in(4).then(|| list(b, &x, 2, 1.0)),
+        plant_change: None,
         plant_scale,
         settling_time: if b.one_in(2) { x(b, 0.1) } else { 0.0 },
         substeps: b.count(1, 4),
