@@ -89,8 +89,7 @@ fn scenario(duration: f64, extras: bool) -> Scenario {
         r#", "sensor_noise_q": 1e-5, "sensor_noise_dq": 1e-4, "constant_disturbance": [0.1, -0.1],
             "sinusoidal_disturbances": [{"joint": 0, "amplitude": 0.2, "omega": 1.0}, {"joint": 1, "amplitude": 0.1, "omega": 2.0, "phase": 0.5}],
             "step_disturbances": [{"joint": 1, "amplitude": 0.3, "time": 0.5}],
-            "friction_viscous": [0.5, 0.2], "friction_coulomb": [0.1, 0.2],
-            "plant_change": {"time": 0.7, "plant": {"kind": "arm2", "n_joints": 2, "v": 13.33, "q01": 9.5, "q02": 9.0, "g": 9.8, "g1": 15.0, "g2": 9.0}}"#
+            "friction_viscous": [0.5, 0.2], "friction_coulomb": [0.1, 0.2]"#
     } else {
         ""
     };
@@ -187,6 +186,30 @@ fn run_allocations(ctrl: &Controller<Arm2, 2>, sc: &Scenario, record: bool) -> u
     assert!(res.success, "{}", res.message);
     assert_eq!(res.metrics.steps, sc.n_steps());
     n
+}
+
+/// A plant change parses its plant document once per run (a few allocations), never per step.
+#[test]
+fn a_plant_change_allocates_per_run_not_per_step() {
+    let change = r#", "plant_change": {"time": 0.7, "plant": {"kind": "arm2", "n_joints": 2, "v": 13.33, "q01": 9.5, "q02": 9.0, "g": 9.8, "g1": 15.0, "g2": 9.0}}"#;
+    for model in [ModelMode::Fixed, ModelMode::Reference] {
+        let ctrl = controller(Method::Ditsmpc, model);
+        let counts: Vec<u64> = [1.0, 5.0, 20.0]
+            .iter()
+            .map(|&d| {
+                let sc = Scenario::with_reference(
+                    &Reference::sin_cos(),
+                    &format!(r#""duration": {d}, "torque_noise_sigma": 0.1{change}"#),
+                )
+                .expect("scenario");
+                run_allocations(&ctrl, &sc, false)
+            })
+            .collect();
+        assert!(
+            counts.iter().all(|&c| c == counts[0]),
+            "model {model:?}: allocations per run {counts:?} grow with the steps"
+        );
+    }
 }
 
 #[test]
