@@ -335,7 +335,11 @@ def test_from_model(a, b, method, overrides, near_arm):
         ok, d = call("Controller.diagnostics", c.diagnostics)
         if ok:
             assert np.isfinite(d["condition"]) and d["condition"] >= 1.0 - 1e-9
-            finite_array(d["K_h"], (2, 2))
+            # Only DITSMPC has predictive gains (diagnostics report them for it alone).
+            if method == "ditsmpc":
+                finite_array(d["K_h"], (2, 2))
+            else:
+                assert "K_h" not in d
 
 
 @HOSTILE
