@@ -8,8 +8,11 @@
 //! the model in use. An estimator is one file plus one line of `estimators!` below.
 
 mod delay;
+mod eso;
+mod kalman;
+mod ndob;
 
-use nalgebra::SVector;
+use nalgebra::{Complex, SVector};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 use super::config::SharedConfig;
@@ -27,6 +30,16 @@ pub struct Observation<'a, const N: usize, const K: usize> {
     pub last_input: Option<&'a SVector<f64, N>>,
     /// The model this step uses.
     pub model: &'a PreparedModel<N, K>,
+}
+
+/// The initial estimate the configuration gives: the `d_init` values, zero for none or for
+/// `"model"` (which the first observation then supplies).
+pub(crate) fn initial<const N: usize>(shared: &SharedConfig) -> SVector<f64, N> {
+    shared
+        .d_init
+        .as_ref()
+        .and_then(|d| d.values())
+        .map_or(SVector::zeros(), SVector::from_column_slice)
 }
 
 /// What an estimator returns at a step.
@@ -64,6 +77,17 @@ pub trait Estimator<const N: usize, const K: usize>:
     fn reset(&mut self, shared: &SharedConfig);
     /// Checks a memory read back from a document against the configuration.
     fn check(&self, shared: &SharedConfig) -> Result<()>;
+    /// The poles of the estimation error's dynamics on the linear model with a constant
+    /// disturbance (each output's, listed once per output), for `diagnostics()`.
+    fn poles(shared: &SharedConfig) -> Vec<Complex<f64>>;
+    /// The estimate of `C D` the last committed step used (`d_init` before any step).
+    fn current(&self) -> SVector<f64, N>;
+    /// Makes `cd` the estimate before the first step (`d_init = "model"`, computed by the
+    /// controller at its first step on a copy of the estimator).
+    fn start_from(&mut self, cd: SVector<f64, N>);
+    /// The output the last committed step's model predicted for the next step without
+    /// disturbance, `C A s + C B u` (`None` before any step).
+    fn predicted(&self) -> Option<SVector<f64, N>>;
 }
 
 macro_rules! estimators {
@@ -108,6 +132,26 @@ macro_rules! estimators {
             pub fn reset(&mut self, shared: &SharedConfig) {
                 match self { $(AnyEstimator::$variant(e) => e.reset(shared),)* }
             }
+            /// The error dynamics' poles of the estimator `shared` chooses, once per output.
+            pub fn poles(shared: &SharedConfig) -> Vec<Complex<f64>> {
+                match shared.estimator {
+                    $(EstimatorKind::$variant => <$module::$est<N, K> as Estimator<N, K>>::poles(shared),)*
+                }
+            }
+            /// The estimate of `C D` the last committed step used.
+            pub fn current(&self) -> SVector<f64, N> {
+                match self { $(AnyEstimator::$variant(e) => e.current(),)* }
+            }
+            /// A copy whose estimate before the first step is `cd` (`d_init = "model"`).
+            pub fn starting_from(&self, cd: SVector<f64, N>) -> Self {
+                let mut copy = *self;
+                match &mut copy { $(AnyEstimator::$variant(e) => e.start_from(cd),)* }
+                copy
+            }
+            /// The last committed step's prediction `C A s + C B u`.
+            pub fn predicted(&self) -> Option<SVector<f64, N>> {
+                match self { $(AnyEstimator::$variant(e) => e.predicted(),)* }
+            }
             pub fn check(&self, shared: &SharedConfig) -> Result<()> {
                 if self.kind() != shared.estimator {
                     return Err(Error::parameter("memory.estimator", format!(
@@ -122,4 +166,7 @@ macro_rules! estimators {
 
 estimators! {
     Delay => "delay", delay::Delay;
+    Ndob => "ndob", ndob::Ndob;
+    Eso => "eso", eso::Eso;
+    Kalman => "kalman", kalman::Kalman;
 }
