@@ -20,6 +20,11 @@ pub struct Diagnostics {
     pub zero_dynamics: Vec<Complex<f64>>,
     /// The law's matrices (name, row-major values, Frobenius norm), e.g. DITSMPC's `K_h`, `K_g`.
     pub law: Vec<(&'static str, Vec<f64>, f64)>,
+    /// The discrete model itself, row-major: `A` (`NK x NK`), `B` (`NK x N`) and the output
+    /// `C` (`N x NK`, eq. 10's `y = C s`), so that users can rebuild it (`to_control`).
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub c: Vec<f64>,
 }
 
 /// The Frobenius norm without overflow or underflow in the squares: the plain norm when it is
@@ -150,7 +155,11 @@ where
             ));
         }
         let row_major = |m: &SMatrix<f64, N, N>| m.transpose().as_slice().to_vec();
+        let dense_rows = |m: &DMatrix<f64>| m.transpose().as_slice().to_vec();
         Ok(Diagnostics {
+            a: dense_rows(&a),
+            b: dense_rows(&b),
+            c: dense_rows(&cmat),
             cb: row_major(&model.output.cb),
             condition: model.condition,
             zero_dynamics,

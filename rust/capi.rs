@@ -376,8 +376,8 @@ pub unsafe extern "C" fn ditsmpc_controller_reset(h: *mut DitsmpcController) -> 
     }
 }
 
-/// The diagnostics JSON (the keys of Python's `Controller.diagnostics()`: `CB` and the law's
-/// matrices as lists of rows, `condition`, `zero_dynamics` as `[re, im]` pairs, `<name>_norm`)
+/// The diagnostics JSON (the keys of Python's `Controller.diagnostics()`: `CB`, the law's
+/// matrices and the model `A`, `B`, `C` as lists of rows, `condition`, `zero_dynamics` as `[re, im]` pairs, `<name>_norm`)
 /// at the model's linearization point. Writes a NUL-terminated text into `buf` when
 /// `buf_len >= *needed`; `*needed` (bytes including the NUL) is always set on success or
 /// `DITSMPC_STATUS_BUFFER_TOO_SMALL`. `buf` may be null when `buf_len` is 0 (a size query).
@@ -466,6 +466,11 @@ fn diagnostics_json(d: &crate::Diagnostics, n: usize) -> String {
         m.insert((*name).into(), rows(values, n));
         m.insert(format!("{name}_norm"), Value::from(*norm));
     }
+    // The model, as Python's `diagnostics()` has it: `A` and `C` have `NK` columns, `B` `N`.
+    let ns = d.b.len() / n.max(1);
+    m.insert("A".into(), rows(&d.a, ns));
+    m.insert("B".into(), rows(&d.b, n));
+    m.insert("C".into(), rows(&d.c, ns));
     Value::Object(m).to_string()
 }
 

@@ -32,7 +32,36 @@ Seeds = Union[int, Sequence[int], np.ndarray]
 
 @dataclass
 class MonteCarloResult:
-    """Per-seed metrics as arrays (one row per seed, in the order of ``seed``)."""
+    """Per-seed metrics of a batch as arrays, one row per seed in the order of ``seed``; row
+    ``k`` equals ``simulate(controller, scenario, seed=seed[k])``.
+
+    Attributes
+    ----------
+    seed : numpy.ndarray
+        The seeds, shape ``(K,)`` (uint64).
+    mse, iafv, max_abs_error, rms_torque, chattering : numpy.ndarray
+        The metrics, shape ``(K,)`` (units: ``ditsmpc.METRICS``).
+    steps : numpy.ndarray
+        Steps completed per seed.
+    success : numpy.ndarray
+        Boolean, False where the run diverged.
+    failed_step : numpy.ndarray
+        The step at which a seed failed (-1 on success).
+    method, scenario : str
+        The law's name and the scenario's.
+    config : dict
+        The controller's configuration.
+    trajectories : list of SimulationResult or None
+        Every seed's time series with ``monte_carlo(..., trajectories=True)``.
+
+    Examples
+    --------
+    >>> res = monte_carlo(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0), 8, progress=False)
+    >>> res.seed.tolist(), res.divergence_rate
+    ([0, 1, 2, 3, 4, 5, 6, 7], 0.0)
+    >>> round(res.summary()["seeds"])
+    8
+    """
 
     seed: np.ndarray
     mse: np.ndarray
@@ -51,12 +80,19 @@ class MonteCarloResult:
 
     @property
     def divergence_rate(self) -> float:
-        """Share of seeds whose run failed."""
+        """Share of seeds whose run failed, in ``[0, 1]`` (NaN for no seed)."""
         return float(1.0 - np.mean(self.success)) if len(self.success) else math.nan
 
     def summary(self) -> Dict[str, float]:
         """Median, 5 and 95 percentiles and mean of each metric over the seeds that succeeded,
-        and the divergence rate."""
+        the number of seeds and the divergence rate.
+
+        Returns
+        -------
+        dict
+            ``seeds``, ``divergence_rate`` and ``NAME_mean``, ``NAME_median``, ``NAME_p5``,
+            ``NAME_p95`` for each metric (NaN when no seed succeeded); units: the metric's.
+        """
         out: Dict[str, float] = {"seeds": float(len(self.seed)), "divergence_rate": self.divergence_rate}
         ok = self.success
         for m in METRICS:
@@ -68,9 +104,22 @@ class MonteCarloResult:
         return out
 
     def to_pandas(self) -> Any:
+        """One row per seed: ``seed``, the metrics, ``steps``, ``success``, ``failed_step``
+        (needs pandas). ``DataFrame.attrs["units"]`` maps each metric column to its unit
+        (``ditsmpc.METRICS``).
+
+        Examples
+        --------
+        >>> res = monte_carlo(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0), 4, progress=False)
+        >>> df = res.to_pandas()
+        >>> df.shape, df.attrs["units"]["iafv"]
+        ((4, 9), 'N m')
+        """
         import pandas as pd
 
-        return pd.DataFrame({k: getattr(self, k) for k in ("seed", *METRICS, "steps", "success", "failed_step")})
+        df = pd.DataFrame({k: getattr(self, k) for k in ("seed", *METRICS, "steps", "success", "failed_step")})
+        df.attrs["units"] = dict(_core.METRICS)
+        return df
 
 
 def _seed_list(seeds: Seeds) -> List[int]:
@@ -143,16 +192,59 @@ def monte_carlo(
     trajectories: bool = False,
     store: Any = None,
 ) -> MonteCarloResult:
-    """Runs ``controller`` on ``scenario`` for every seed (``seeds``: a count K for 0..K-1, or a
-    sequence). ``n_threads``: threads here (default: all cores). ``executor``: any
-    ``concurrent.futures.Executor``; chunks of ``chunk_size`` seeds are submitted to it and each
-    chunk runs on ``n_threads`` threads of its worker. ``progress``: True for a tqdm bar, False
-    for none, or an object with ``update(n)`` (e.g. a shared tqdm bar). Divergent seeds are
-    reported in ``success`` and ``failed_step``; they never fail the batch. Memory grows with
-    the number of seeds only; ``trajectories=True`` also keeps every seed's time series (as
-    ``SimulationResult`` objects, equal to ``simulate``'s), which grows with seeds x steps.
-    ``store``: a folder; results are written there chunk by chunk (``chunk_size`` seeds, default
-    1000) and a second call computes only what is missing (see ``ditsmpc.store``, docs/STORE.md)."""
+    """Runs ``controller`` on ``scenario`` for every seed, on all cores with the GIL released.
+
+    Row ``k`` equals ``simulate(controller, scenario, seed=seeds[k])`` whatever the thread
+    count or executor. Divergent seeds are reported in ``success`` and ``failed_step``; they
+    never fail the batch. Memory grows with the number of seeds only (unless
+    ``trajectories=True``).
+
+    Parameters
+    ----------
+    controller : Controller
+        The law and its configuration (copied; never changed).
+    scenario : Scenario
+        The experiment.
+    seeds : int or sequence of int
+        A count ``K`` for the seeds ``0..K-1``, or the seeds themselves (each in
+        ``[0, 2**64)``; at most 1e7 per call).
+    n_threads : int, optional
+        Threads here, or per chunk on an executor's worker (1 to ``MAX_THREADS``); default
+        one per core.
+    executor : concurrent.futures.Executor, optional
+        Chunks of ``chunk_size`` seeds are submitted to it (e.g. a Dask client's
+        ``get_executor()``); results come back in order.
+    progress : bool or object with update(n), default True
+        A tqdm bar, none, or your own bar.
+    chunk_size : int, optional
+        Seeds per chunk: with an executor (default ``ceil(K / 32)``) and with ``store``
+        (default 1000).
+    trajectories : bool, default False
+        Also keep every seed's time series as ``SimulationResult`` objects (equal to
+        ``simulate``'s); at most 2e7 seed-steps.
+    store : str or os.PathLike, optional
+        A folder: results are written there chunk by chunk, and a second call computes only
+        what is missing (docs/STORE.md).
+
+    Returns
+    -------
+    MonteCarloResult
+
+    Raises
+    ------
+    ParameterError
+        A bad argument (naming it), a batch beyond the work budget (naming ``seeds``), an
+        executor without ``submit``, or a store holding another study.
+    KeyboardInterrupt
+        Ctrl-C, within 0.1 s (with ``store``, every completed chunk is kept).
+
+    Examples
+    --------
+    >>> ctrl, sc = Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0)
+    >>> res = monte_carlo(ctrl, sc, seeds=[5, 9], progress=False)
+    >>> bool(res.iafv[1] == simulate(ctrl, sc, seed=9).iafv)
+    True
+    """
     _check_inputs(controller, scenario)
     if n_threads is not None:
         n_threads = check.integer("n_threads", n_threads, 1, MAX_THREADS)
@@ -257,14 +349,53 @@ def sweep(
     store: Any = None,
     chunk_size: Optional[int] = None,
 ) -> Any:
-    """Every combination of ``grid`` (name -> values) times ``seeds``. A name is a controller
-    keyword (``lambda1``, ``kappa``, ``Y``, ``N``, ...), a scenario field
-    (``torque_noise_sigma``, ...), or ``plant_scale.NAME`` for a plant parameter of the true
-    arm against the controller's model (e.g. ``plant_scale.q01`` = 1.2 for 20 % more inertia).
-    Returns one row per configuration with mean, median, 5 and 95 percentiles of each metric
-    and the divergence rate: a pandas DataFrame when pandas is installed, else a list of dicts.
-    ``store``: a folder holding one Monte Carlo store per configuration (resumable, see
-    ``monte_carlo``); ``chunk_size``: seeds per chunk of each configuration."""
+    """A Monte Carlo batch for every combination of ``grid`` (the Cartesian product).
+
+    The controller is rebuilt for each configuration with ``Controller.replace`` (same plant,
+    preset and its rules, model source).
+
+    Parameters
+    ----------
+    controller : Controller
+        The base controller.
+    scenario : Scenario
+        The base scenario.
+    grid : mapping of str to sequence
+        Name -> values. A name is a controller keyword (``lambda1``, ``kappa``, ``Y``, ``N``,
+        ...), a scenario field (``torque_noise_sigma``, ...; ``Ts`` changes both), or
+        ``plant_scale.NAME`` for a parameter of the true plant against the controller's model
+        (``plant_scale.q01 = 1.2``: 20 % more inertia).
+    seeds : int or sequence of int
+        The seeds of every configuration, as for ``monte_carlo``.
+    n_threads, executor, progress, chunk_size
+        As for ``monte_carlo``.
+    store : str or os.PathLike, optional
+        A folder holding one resumable Monte Carlo store per configuration.
+
+    Returns
+    -------
+    pandas.DataFrame or list of dict
+        One row per configuration: the grid's values, ``method``, and
+        ``MonteCarloResult.summary()``'s columns (a list of dicts without pandas).
+        ``DataFrame.attrs["units"]`` gives the unit of each statistic column (from
+        ``ditsmpc.METRICS``; ``"1"`` for ``seeds`` and ``divergence_rate``); the column
+        names are those of ``summary()``.
+
+    Raises
+    ------
+    ParameterError
+        A grid name that is neither a keyword of the law nor a scenario field nor
+        ``plant_scale.NAME``, or a bad value (naming it).
+
+    Examples
+    --------
+    >>> table = sweep(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0),
+    ...               {"kappa": [0.01, 0.02]}, seeds=2, progress=False)
+    >>> table[["kappa", "seeds", "divergence_rate"]].values.tolist()
+    [[0.01, 2.0, 0.0], [0.02, 2.0, 0.0]]
+    >>> table.attrs["units"]["iafv_median"]
+    'N m'
+    """
     _check_inputs(controller, scenario)
     if not isinstance(grid, Mapping):
         raise _core.ParameterError(f"grid: expected a mapping of name -> values, got {type(grid).__name__}")
@@ -305,4 +436,18 @@ def sweep(
         import pandas as pd
     except ImportError:
         return rows
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    table.attrs["units"] = summary_units()
+    return table
+
+
+def summary_units() -> Dict[str, str]:
+    """The unit of each column of ``MonteCarloResult.summary()`` and of a ``sweep`` table that
+    is a statistic of a metric (``NAME_mean``, ``_median``, ``_p5``, ``_p95``: the unit of
+    ``NAME`` in ``ditsmpc.METRICS``), and ``"1"`` for ``seeds`` and ``divergence_rate``
+    (a count and a fraction)."""
+    units = {"seeds": "1", "divergence_rate": "1"}
+    for m, unit in _core.METRICS.items():
+        for stat in ("mean", "median", "p5", "p95"):
+            units[f"{m}_{stat}"] = unit
+    return units

@@ -1,9 +1,10 @@
-"""Command line: ``python -m ditsmpc reproduce [--out DIR] [--preset paper|stable|both] [--seeds K]``
+"""Command line: ``python -m ditsmpc reproduce [--out DIR] [--preset paper|stable|both] [--seeds K] [--html]``
 ``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial [--seeds K]``."""
 
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from typing import List, Optional
@@ -30,6 +31,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     rep.add_argument("--seeds", type=int, default=100, help="noise seeds 0..K-1 per experiment (default 100)")
     rep.add_argument("--no-figures", action="store_true", help="only the table")
     rep.add_argument("--no-progress", action="store_true")
+    rep.add_argument("--html", action="store_true",
+                     help="also write report.html: one self-contained file (table, verdicts, figures inline, versions, command)")
     cal = sub.add_parser("calibrate", help="sweep the torque-noise sigma against Table 2's DITSMPC IAFV")
     cal.add_argument("--seeds", type=int, default=50)
     st = sub.add_parser("study", help="studies beyond the paper: 'serial' (every law on the PUMA 560 and the Panda)")
@@ -57,9 +60,12 @@ def main(argv: Optional[List[str]] = None) -> int:
 
         presets = ["paper", "stable"] if args.preset == "both" else [args.preset]
         start = time.perf_counter()
-        rows = reproduce(args.out, presets, args.seeds, progress=not args.no_progress, figures=not args.no_figures)
+        command = "python -m ditsmpc " + " ".join(shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
+        rows = reproduce(args.out, presets, args.seeds, progress=not args.no_progress, figures=not args.no_figures,
+                         html=args.html, command=command)
         _print_table(rows)
         print(f"\nwrote {args.out}/table.md, table.csv" + ("" if args.no_figures else " and figures (PNG, PDF)")
+              + (", report.html" if args.html else "")
               + f" in {time.perf_counter() - start:.1f} s; seeds 0..{args.seeds - 1}")
         return 0
     if args.command == "calibrate":

@@ -171,8 +171,39 @@ def reproduce(
     seeds: int = 100,
     progress: bool = True,
     figures: bool = True,
+    html: bool = False,
+    command: Optional[str] = None,
 ) -> List[Dict[str, Any]]:
-    """Writes ``table.md``, ``table.csv`` and the figures into ``out``; returns the rows."""
+    """Redoes the paper's experiment and writes its results into the folder ``out``.
+
+    Parameters
+    ----------
+    out
+        Output folder, created if missing.
+    presets
+        ``"paper"``, ``"stable"`` or both (the default).
+    seeds
+        Noise seeds ``0..seeds-1`` per experiment (an integer >= 1).
+    progress
+        One tqdm bar over every experiment.
+    figures
+        Also write every figure as ``NAME.png`` and ``NAME.pdf``.
+    html
+        Also write ``report.html``: one self-contained file (the table beside the paper's
+        Table 2, the verdicts, every PNG figure inline as a data URI, the versions and the
+        command), readable offline.
+    command
+        The command line shown in the HTML report (default: a ``reproduce(...)`` call).
+
+    Returns
+    -------
+    list of dict
+        One row per experiment (the columns of ``table.csv``).
+
+    Examples
+    --------
+    >>> rows = reproduce("reproduce_out", presets=["stable"], seeds=3, figures=False)  # doctest: +SKIP
+    """
     os.makedirs(out, exist_ok=True)
     batches: Dict[str, MonteCarloResult] = {}
     rows = run_table(presets, seeds, progress=progress, results=batches)
@@ -180,8 +211,15 @@ def reproduce(
     with open(os.path.join(out, "table.md"), "w") as f:
         f.write(f"Seeds 0..{seeds - 1}; scenario defaults of ditsmpc {_core.__version__}.\n\n" + md)
     write_csv(rows, os.path.join(out, "table.csv"))
+    written: List[str] = []
     if figures:
         from ditsmpc import figures as figs
 
-        figs.write_all(out, presets, batches)
+        written = figs.write_all(out, presets, batches)
+    if html:
+        from ditsmpc import report
+
+        if command is None:
+            command = f"ditsmpc.reproduce.reproduce({out!r}, presets={list(presets)!r}, seeds={seeds}, figures={figures}, html=True)"
+        report.write_html(os.path.join(out, "report.html"), rows, seeds, [os.path.join(out, s + ".png") for s in written], command)
     return rows

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass, field
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Optional, Union
 
 import numpy as np
 
@@ -11,14 +13,60 @@ from ditsmpc import _core
 from ditsmpc.scenario import Scenario
 
 
-@dataclass
-class SimulationResult:
-    """Time series and metrics of one run (the layout of python-control's results).
+#: The arrays of a result, in the order of ``save``.
+_ARRAYS = ("t", "q", "dq", "tau", "d", "e", "h")
+#: The labels ``save`` writes besides the arrays and metrics.
+_LABELS = ("success", "message", "failed_step", "method", "scenario", "seed")
+_LABELS_EQ = ("success", "message", "failed_step", "method", "scenario", "seed", "config")
 
-    ``t`` (n_steps + 1,) in s; ``q``, ``dq`` (n_steps + 1, n) in rad, rad/s; ``tau`` (applied
-    torque), ``d`` (disturbance torque), both N m, ``e = q - q_r`` (rad) and ``h`` (sliding
-    variable, eq. 10), all (n_steps, n). Metrics as the paper defines them over those rows.
-    A failed run (``success`` False) holds the steps completed before ``failed_step``.
+
+@dataclass(eq=False)
+class SimulationResult:
+    """Time series and metrics of one run (the layout of python-control's results), as
+    ``simulate`` returns it. ``n`` is the joint count.
+
+    A failed run (``success`` False) holds the ``failed_step`` steps completed before it
+    failed, with ``message`` saying why.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Times ``k Ts``, shape ``(n_steps + 1,)`` (s).
+    q, dq : numpy.ndarray
+        Positions and velocities of the plant, shape ``(n_steps + 1, n)`` (rad, rad/s).
+    tau : numpy.ndarray
+        The controller's torque, shape ``(n_steps, n)`` (N m).
+    d : numpy.ndarray
+        The disturbance torque applied besides it (noise and deterministic terms), shape
+        ``(n_steps, n)`` (N m).
+    e : numpy.ndarray
+        The error ``q - q_r``, shape ``(n_steps, n)`` (rad).
+    h : numpy.ndarray
+        The sliding variable (eq. 10) of the controller's output, shape ``(n_steps, n)``.
+    mse, iafv, max_abs_error, rms_torque, chattering : float
+        The metrics (``ditsmpc.METRICS`` gives their units): MSE and IAFV as the paper
+        defines them over the ``n_steps`` rows; ``max_abs_error`` after the settling time
+        (NaN when no step is past it).
+    success : bool
+        False when the run diverged or the controller refused a step.
+    message : str
+        Empty on success, else why the run stopped.
+    failed_step : int or None
+        The step at which a failed run stopped.
+    method, scenario : str
+        The law's name and the scenario's.
+    seed : int
+        The noise stream.
+    config : dict
+        The controller's configuration (``Controller.config``).
+
+    Examples
+    --------
+    >>> res = simulate(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=2.0))
+    >>> res.t.shape, res.q.shape, res.tau.shape, res.success
+    ((201,), (201, 2), (200, 2), True)
+    >>> sorted(res.metrics) == sorted(ditsmpc.METRICS)
+    True
     """
 
     t: np.ndarray
@@ -43,10 +91,20 @@ class SimulationResult:
 
     @property
     def metrics(self) -> Dict[str, float]:
+        """The metrics by name, in the order of ``ditsmpc.METRICS``."""
         return {k: getattr(self, k) for k in _core.METRICS}
 
     def to_pandas(self) -> Any:
-        """A DataFrame indexed by time: q, dq, tau, d, e, h per joint (needs pandas)."""
+        """A DataFrame indexed by time ``t`` (the ``n_steps`` rows that have a torque):
+        columns ``q1..qn``, ``dq1..``, ``tau1..``, ``d1..``, ``e1..``, ``h1..`` (needs pandas).
+
+        Examples
+        --------
+        >>> res = simulate(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0))
+        >>> df = res.to_pandas()
+        >>> df.shape, list(df.columns[:4])
+        ((100, 12), ['q1', 'q2', 'dq1', 'dq2'])
+        """
         import pandas as pd
 
         n = self.tau.shape[0]
@@ -57,8 +115,21 @@ class SimulationResult:
                 cols[f"{name}{i + 1}"] = arr[:, i]
         return pd.DataFrame(cols, index=pd.Index(self.t[:n], name="t"))
 
-    def save(self, path: str) -> None:
-        """Writes every array and metric to a ``.npz`` file (no pickle)."""
+    def save(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Writes every array, metric and label to a ``.npz`` file (no pickle).
+
+        Parameters
+        ----------
+        path
+            The file; NumPy appends ``.npz`` when the name has another ending.
+
+        Examples
+        --------
+        >>> res = simulate(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0))
+        >>> res.save(tmp_path / "run.npz")
+        >>> SimulationResult.load(tmp_path / "run.npz") == res
+        True
+        """
         scalars = {k: np.asarray(v) for k, v in self.metrics.items()}
         np.savez(
             path,
@@ -66,20 +137,116 @@ class SimulationResult:
             success=np.asarray(self.success), message=np.asarray(self.message),
             failed_step=np.asarray(-1 if self.failed_step is None else self.failed_step),
             method=np.asarray(self.method), scenario=np.asarray(self.scenario), seed=np.asarray(self.seed),
+            config=np.asarray(json.dumps(self.config, sort_keys=True)),
             **scalars,
         )
 
+    @classmethod
+    def load(cls, path: Union[str, "os.PathLike[str]"]) -> "SimulationResult":
+        """Reads what :meth:`save` wrote: every array bit for bit, the metrics, labels and
+        configuration, so that ``SimulationResult.load(p) == result`` after ``result.save(p)``.
+
+        Parameters
+        ----------
+        path
+            The ``.npz`` file (``run`` finds ``run.npz`` as ``save("run")`` wrote it).
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        ditsmpc.ParameterError
+            The file is not a saved ``SimulationResult`` (a key is missing), naming ``path``.
+        """
+        p = os.fspath(path)
+        if not os.path.exists(p) and os.path.exists(p + ".npz"):
+            p = p + ".npz"
+        with np.load(p, allow_pickle=False) as z:
+            missing = [k for k in (*_ARRAYS, *_core.METRICS, *_LABELS) if k not in z.files]
+            if missing:
+                raise _core.ParameterError(f"path: {p} is not a saved SimulationResult (missing {', '.join(missing)})")
+            arrays = {k: z[k] for k in _ARRAYS}
+            metrics = {k: float(z[k]) for k in _core.METRICS}
+            failed = int(z["failed_step"])
+            config = json.loads(str(z["config"])) if "config" in z.files else {}
+            return cls(
+                **arrays, **metrics, success=bool(z["success"]), message=str(z["message"]),
+                failed_step=None if failed < 0 else failed, method=str(z["method"]),
+                scenario=str(z["scenario"]), seed=int(z["seed"]), config=config,
+            )
+
+    def __eq__(self, other: object) -> bool:
+        """Equal arrays (bit for bit, NaN equal to NaN), metrics, labels and configuration."""
+        if not isinstance(other, SimulationResult):
+            return NotImplemented
+        same_arrays = all(np.array_equal(getattr(self, k), getattr(other, k)) for k in _ARRAYS)
+        same_metrics = all(
+            (a == b) or (a != a and b != b) for a, b in ((getattr(self, k), getattr(other, k)) for k in _core.METRICS)
+        )
+        return bool(same_arrays and same_metrics and all(getattr(self, k) == getattr(other, k) for k in _LABELS_EQ))
+
     def plot(self, ax: Any = None) -> Any:
-        """Position error and torque against time (matplotlib figure)."""
+        """Position error and torque against time, one line per joint.
+
+        Parameters
+        ----------
+        ax
+            Two matplotlib axes to draw into; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Examples
+        --------
+        >>> res = simulate(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0))
+        >>> fig = res.plot()
+        >>> len(fig.axes)
+        2
+        """
         from ditsmpc.plotting import plot_result
 
         return plot_result(self, ax=ax)
 
 
 def simulate(controller: _core.Controller, scenario: Scenario, seed: int = 0) -> SimulationResult:
-    """Runs ``controller`` (a copy, reset) on ``scenario`` with the noise stream ``seed``.
+    """One closed-loop run of ``controller`` (a copy, reset) on ``scenario`` with the noise
+    stream ``seed``, in the Rust core with the GIL released (Ctrl-C stops it within 0.1 s).
 
-    The controller object is not changed. A diverging run comes back with ``success`` False.
+    The controller object is not changed. A run is a pure function of (controller, scenario,
+    seed): bit-identical across repeats, processes and thread counts.
+
+    Parameters
+    ----------
+    controller : Controller
+        The law and its configuration; its plant is the model (and the true plant unless
+        ``scenario.true_plant`` is set).
+    scenario : Scenario
+        The experiment; its ``Ts`` must equal the controller's.
+    seed : int
+        The noise stream, in ``[0, 2**64)``; default 0.
+
+    Returns
+    -------
+    SimulationResult
+        The time series and metrics. A diverging run (or one whose controller refused a
+        step) comes back with ``success`` False and its completed steps.
+
+    Raises
+    ------
+    ParameterError
+        A controller or scenario of the wrong type, a bad seed, a ``Ts`` mismatch, a scenario
+        whose joint count differs from the plant's, or a run beyond the work budget.
+    ModelError
+        No usable model along the reference (seen before the run starts).
+    KeyboardInterrupt
+        Ctrl-C; the process stays usable.
+
+    Examples
+    --------
+    >>> res = simulate(Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=5.0), seed=3)
+    >>> res.success, res.q.shape, res.mse < 1e-6
+    (True, (501, 2), True)
     """
     if not isinstance(controller, _core.Controller):
         raise _core.ParameterError(f"controller: expected a ditsmpc.Controller, got {type(controller).__name__}")

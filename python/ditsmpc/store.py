@@ -541,7 +541,31 @@ def open_store(store: Any) -> Any:
     (a pandas DataFrame, else a list of dicts) with one row per configuration that has completed
     chunks, for ``sweep(..., store=PATH)``. Usable while a study is still writing the store: a
     partial result has fewer seeds (``len(result.seed)``; the ``seeds`` column of a sweep row)
-    than the study. Corrupt or truncated chunks are skipped with a warning, never read."""
+    than the study. Corrupt or truncated chunks are skipped with a warning, never read.
+
+    Parameters
+    ----------
+    store
+        The folder given as ``store=`` (``str`` or ``os.PathLike``).
+
+    Returns
+    -------
+    MonteCarloResult or pandas.DataFrame or list of dict
+        A sweep's table carries ``DataFrame.attrs["units"]`` as ``sweep``'s does.
+
+    Raises
+    ------
+    ParameterError
+        The folder is not a ditsmpc store (no ``manifest.json``).
+
+    Examples
+    --------
+    >>> ctrl, sc = Controller.stable("ditsmpc"), scenarios.paper_main.replace(duration=1.0)
+    >>> res = monte_carlo(ctrl, sc, 6, store=tmp_path / "mc", chunk_size=4, progress=False)
+    >>> back = ditsmpc.open_store(tmp_path / "mc")
+    >>> bool((back.iafv == res.iafv).all()), len(back.seed)
+    (True, 6)
+    """
     path = _path(store)
     manifest = _read_manifest(path)
     if manifest is None:
@@ -562,7 +586,9 @@ def open_store(store: Any) -> Any:
         import pandas as pd
     except ImportError:
         return rows
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    table.attrs["units"] = _batch.summary_units()
+    return table
 
 
 def status(store: Any) -> Dict[str, Any]:

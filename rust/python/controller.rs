@@ -413,7 +413,26 @@ impl PyController {
             out.set_item(name, to_array2(py, n, n, values)?)?;
             out.set_item(format!("{name}_norm"), norm)?;
         }
+        // The model itself (`Controller.to_control` builds a python-control system from it).
+        let ns = slf.borrow().inner.n_states();
+        out.set_item("A", to_array2(py, ns, ns, d.a)?)?;
+        out.set_item("B", to_array2(py, ns, n, d.b)?)?;
+        out.set_item("C", to_array2(py, n, ns, d.c)?)?;
         Ok(out)
+    }
+
+    /// The discrete model the controller uses at link position `q` (`diagnostics(q)`'s `A`,
+    /// `B`, `C`) as a python-control `StateSpace`, built by `ditsmpc.interop`.
+    #[pyo3(signature = (q=None))]
+    fn to_control<'py>(
+        slf: &Bound<'py, Self>,
+        q: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let build = slf
+            .py()
+            .import("ditsmpc.interop")?
+            .getattr("controller_to_control")?;
+        build.call1((slf, q))
     }
 
     fn __repr__(&self) -> String {

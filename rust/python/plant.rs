@@ -261,6 +261,20 @@ impl PyPlant {
         pair(py, to_array2(py, ns, ns, a)?, to_array2(py, ns, n, b)?)
     }
 
+    /// `discretize(s, tau, Ts)` as a python-control `StateSpace` (outputs: the full state),
+    /// built by `ditsmpc.interop.plant_to_control` (python-control is an optional dependency).
+    #[pyo3(signature = (s, tau, Ts))]
+    #[allow(non_snake_case)]
+    fn to_control<'py>(
+        slf: &Bound<'py, Self>,
+        s: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+        Ts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let build = slf.py().import("ditsmpc.interop")?.getattr("plant_to_control")?;
+        build.call1((slf, s, tau, Ts))
+    }
+
     /// The plant's kind, joint count and parameters as JSON (`ditsmpc.Plant.from_json` reads it).
     fn to_json(&self) -> String {
         self.inner.to_value().to_string()
