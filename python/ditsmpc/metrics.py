@@ -17,7 +17,38 @@ from ditsmpc import _validate as check
 
 
 def metrics(e: Any, tau: Any, Ts: float = 0.01, settling_time: float = 0.0) -> Dict[str, float]:
-    """Metrics of an error series ``e`` (rad) and torque series ``tau`` (N m), both (n_steps, n)."""
+    """The paper's metrics of your own arrays, computed by the core code ``simulate`` uses.
+
+    Parameters
+    ----------
+    e
+        Position errors, shape ``(n_steps, n)`` or ``(n_steps,)`` for one joint (rad).
+    tau
+        Torques, the same shape (N m).
+    Ts
+        Sample period (s); default 0.01.
+    settling_time
+        Seconds before ``max_abs_error`` counts (s); default 0.
+
+    Returns
+    -------
+    dict
+        ``mse`` (rad^2), ``iafv`` (N m), ``max_abs_error`` (rad), ``rms_torque`` (N m),
+        ``chattering`` (1): the keys and units of ``ditsmpc.METRICS``.
+
+    Raises
+    ------
+    ShapeError
+        ``e`` and ``tau`` of different shapes.
+    ParameterError
+        Entries not finite, or ``Ts`` not > 0.
+
+    Examples
+    --------
+    >>> m = ditsmpc.metrics([[0.1], [-0.1]], [[1.0], [3.0]], Ts=0.01)
+    >>> round(m["mse"], 12), m["iafv"]
+    (0.01, 2.0)
+    """
     e = check.array("e", e)
     tau = check.array("tau", tau)
     Ts = check.real("Ts", Ts)

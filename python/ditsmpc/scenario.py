@@ -21,9 +21,30 @@ Term = Tuple[float, float, float]
 
 @dataclass(frozen=True)
 class Sinusoids:
-    """Per joint ``offset_i + sum_k a_k sin(w_k t + phi_k)``, with the exact derivative.
+    """A reference of sums of sinusoids: per joint ``q_r,i(t) = offset_i + sum_k a_k
+    sin(w_k t + phi_k)``, with the exact derivative ``q_r,i'(t)``.
 
-    ``terms[i]`` is a list of ``(amplitude (rad), omega (rad/s), phase (rad))`` for joint ``i``.
+    Parameters
+    ----------
+    terms
+        One list per joint of terms ``(amplitude, omega)`` or ``(amplitude, omega, phase)``
+        (rad, rad/s, rad; phase default 0); at most 1000 terms in all.
+    offset
+        One constant per joint (rad); default none (zero).
+
+    Raises
+    ------
+    ShapeError
+        A term that is not 2 or 3 numbers.
+    ParameterError
+        A value that is not a finite real number.
+
+    Examples
+    --------
+    >>> ref = Sinusoids([[(1.0, 0.05)], [(1.0, 0.05, np.pi / 2)]])   # sin 0.05t, cos 0.05t
+    >>> q_r, dq_r = Scenario(ref, duration=1.0).reference_samples()
+    >>> q_r.shape, bool(q_r[100, 1] == np.cos(0.05 * 1.0))
+    ((101, 2), True)
     """
 
     terms: Tuple[Tuple[Term, ...], ...]
@@ -57,7 +78,24 @@ class Sinusoids:
 
 @dataclass(frozen=True)
 class Sampled:
-    """A reference given by samples at ``t = k Ts`` (at least ``n_steps + 1`` rows, time first)."""
+    """A reference given by its samples at ``t = k Ts``: the positions ``q`` and velocities
+    ``dq``, each shape ``(n_steps + 1, n_joints)`` at least (rad, rad/s; time first). The
+    arrays are copied and kept read-only.
+
+    Raises
+    ------
+    ShapeError
+        ``q`` and ``dq`` not two-dimensional of the same shape.
+    ParameterError
+        Entries not finite numbers.
+
+    Examples
+    --------
+    >>> t = np.arange(101) * 0.01
+    >>> ref = Sampled(np.c_[np.sin(t), np.cos(t)], np.c_[np.cos(t), -np.sin(t)])
+    >>> Scenario(ref, duration=1.0).n_steps
+    100
+    """
 
     q: np.ndarray
     dq: np.ndarray
@@ -90,6 +128,28 @@ class ViaPoints:
     ``q_j + (q_{j+1} - q_j) (10 u^3 - 15 u^4 + 6 u^5)``, ``u = (t - t_j) / (t_{j+1} - t_j)``:
     zero velocity and acceleration at every via point, exact derivative. Before ``t[0]`` the
     reference rests at ``q[0]``, after the last time at the last point. Evaluated in the core.
+
+    Parameters
+    ----------
+    q
+        Via points, shape ``(n_points, n_joints)`` (rad).
+    t
+        Their times, shape ``(n_points,)``, strictly increasing, ``>= 0`` (s).
+
+    Raises
+    ------
+    ShapeError
+        ``q`` not ``(n_points, n)`` or ``t`` not ``(n_points,)``.
+    ParameterError
+        Times not strictly increasing (checked when a ``Scenario`` is built), or entries not
+        finite.
+
+    Examples
+    --------
+    >>> sc = Scenario(ViaPoints([[0.0, 0.0], [1.0, -0.5]], [0.0, 1.0]), duration=1.5)
+    >>> q_r, dq_r = sc.reference_samples()
+    >>> q_r[50].round(3), dq_r[-1]            # half-way at t = 0.5 s; at rest at the end
+    (array([ 0.5 , -0.25]), array([0., 0.]))
     """
 
     q: np.ndarray
@@ -148,7 +208,33 @@ def _disturbance(d: Dict[str, Any]) -> "Disturbance":
 
 @dataclass(frozen=True)
 class Disturbance:
-    """A deterministic torque ``amplitude sin(omega t + phase)`` on ``joint`` (N m)."""
+    """A deterministic torque ``amplitude sin(omega t + phase)`` on one joint.
+
+    Parameters
+    ----------
+    joint
+        The joint's index, from 0.
+    amplitude
+        N m.
+    omega
+        rad/s.
+    phase
+        rad; default 0.
+
+    Raises
+    ------
+    ParameterError
+        ``joint`` not a non-negative integer (checked against the plant in ``Scenario``), or
+        a value not finite.
+
+    Examples
+    --------
+    >>> sc = scenarios.paper_noiseless.replace(duration=2.0,
+    ...     sinusoidal_disturbances=[Disturbance(joint=0, amplitude=5.0, omega=3.0)])
+    >>> res = simulate(Controller.stable("ditsmpc"), sc)
+    >>> bool(res.d[100, 0] == 5.0 * np.sin(3.0 * 1.0))
+    True
+    """
 
     joint: int
     amplitude: float
@@ -167,10 +253,65 @@ _DEFAULTS: Dict[str, Any] = _core.scenario_defaults()
 
 @dataclass(frozen=True)
 class Scenario:
-    """One closed-loop experiment (mirrors the core's ``Scenario``; the core checks every field).
+    """One closed-loop experiment: the reference, the duration and period, noise,
+    disturbances, the true plant against the controller's model, and how the run is judged.
+    It mirrors the core's ``Scenario`` (JSON is the exchange format; the core checks every
+    field). Frozen: ``replace`` makes a changed copy. The defaults are the core's
+    (``_core.scenario_defaults()``).
 
-    ``sources`` records where each value comes from (a paper equation, table or figure, or
-    ``"assumption: ..."``); it is documentation and does not reach the core.
+    Parameters
+    ----------
+    reference : Sinusoids | Sampled | ViaPoints
+        The reference ``q_r(t)`` with its derivative; its joint count must be the plant's.
+    duration : float
+        Simulated time (s); ``n_steps = round(duration / Ts)``.
+    Ts : float, default 0.01
+        Sample period (s); must equal the controller's ``Ts``.
+    name : str, default ""
+        A label carried into results.
+    initial_state : array of shape (n_states,), default None
+        The plant's state at ``t = 0``; None: on the reference.
+    torque_noise_sigma : float, default 0.0
+        White torque noise ``N(0, sigma^2)`` per joint, held over ``Ts`` (N m).
+    sensor_noise_q : float, default 0.0
+        White noise on the measured positions (rad).
+    sensor_noise_dq : float, default 0.0
+        White noise on the measured velocities (rad/s).
+    constant_disturbance : array of shape (n_joints,), default None
+        A constant torque (N m).
+    sinusoidal_disturbances : sequence of Disturbance, default ()
+        Deterministic sinusoidal torques (at most 1000).
+    plant_scale : mapping of str to float, default {}
+        Factors on the true plant's parameters against the controller's model (``{"q01":
+        1.2}``: 20 % more inertia); for a ``SerialArm`` ``"mass"``, ``"mass[i]"``, ...
+    settling_time : float, default 0.0
+        Seconds before ``max_abs_error`` counts (s).
+    substeps : int, default 1
+        RK4 steps per period (1 to 10000).
+    divergence_bound : float, default 10000.0
+        A run whose ``|state|`` exceeds it stops with ``success=False``.
+    true_plant : Plant, optional
+        The plant the loop runs on, of the controller's kind and joint count (e.g.
+        ``arm.with_payload(2.0, com)``); kept as its JSON text. None: the controller's plant.
+    sources : mapping of str to str, default ()
+        Where each value comes from (a paper equation, table or figure, or
+        ``"assumption: ..."``); documentation only, it does not reach the core.
+
+    Raises
+    ------
+    ParameterError
+        A field of the wrong type or out of range (naming it), or a run beyond the work
+        budget (naming ``scenario``, with the estimated cost).
+    ShapeError
+        A vector field of the wrong length.
+
+    Examples
+    --------
+    >>> sc = Scenario(Sinusoids([[(0.5, 1.0)], [(0.2, 2.0)]]), duration=5.0, torque_noise_sigma=0.01)
+    >>> sc.n_steps, float(sc.times()[-1])
+    (500, 5.0)
+    >>> Scenario.from_json(sc.to_json()) == sc
+    True
     """
 
     reference: Reference
@@ -236,7 +377,18 @@ class Scenario:
         return int(_core.validate_scenario(self.to_json()))
 
     def replace(self, **changes: Any) -> "Scenario":
-        """A copy with some fields changed (and checked)."""
+        """A copy with some fields changed (and checked).
+
+        Raises
+        ------
+        ParameterError
+            An unknown field name, or a value out of range.
+
+        Examples
+        --------
+        >>> scenarios.paper_main.replace(duration=10.0).n_steps
+        1000
+        """
         unknown = sorted(set(changes) - set(self.__dataclass_fields__))
         if unknown:
             raise _core.ParameterError(f"{', '.join(unknown)}: unknown Scenario field; expected one of {sorted(self.__dataclass_fields__)}")
@@ -325,7 +477,7 @@ class Scenario:
             raise _core.ParameterError(f"scenario: malformed ({type(err).__name__}: {err})") from None
 
     def times(self) -> np.ndarray:
-        """``t = k Ts`` for ``k = 0..n_steps``."""
+        """``t = k Ts`` for ``k = 0..n_steps``, shape ``(n_steps + 1,)`` (s)."""
         return np.arange(self.n_steps + 1) * self.Ts
 
     def reference_samples(self) -> Tuple[np.ndarray, np.ndarray]:
