@@ -83,6 +83,7 @@ markdown_extensions:
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true
+      dedent_subsections: true
 
 nav:
   - Home: index.md

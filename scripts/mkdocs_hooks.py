@@ -78,6 +78,10 @@ def on_files(files: Files, config: Any) -> Files:
         text = (ROOT / src).read_text(encoding="utf-8")
         # `docs/X.md` from the repository root is `X.md` on the site.
         text = re.sub(r"\]\(docs/", "](", text)
+        if dest == "index.md":
+            # The home page: no table of contents beside it, so that the README's code (up to
+            # 100 columns) fits the page at 1280 pixels.
+            text = "---\nhide:\n  - toc\n---\n\n" + text
         files.append(File.generated(config, dest, content=text))
     figures: List[Path] = sorted(p for p in OUT.glob("*/*") if p.suffix in (".png", ".svg", ".html"))
     for path in figures:

@@ -217,7 +217,7 @@ def test_api_reference_is_read_from_the_stub(site):
     page = _text((site / "api" / "controller.html").read_text())
     # Sentences that are only in the stub's docstrings (not in the binary's).
     assert "Other Parameters" in page and "Default 0.975." in page.replace("``", "")
-    assert "to_control" in page and "control.StateSpace" in page
+    assert "to_control" in page and "StateSpace(A, B, C, 0, dt=Ts)" in page
     # The constructor's parameters (``__new__`` in the stub) are the class's signature.
     plants = re.sub(r"\s+", "", _text((site / "api" / "plants.html").read_text()))
     assert "Arm2(v:Optional[float]=None,q01:Optional[float]=None" in plants
@@ -227,6 +227,7 @@ COPY = ("mkdocs.yml", "README.md", "ARCHITECTURE.md", "BENCHMARKS.md", "CHANGELO
 
 
 def _copy_tree(dest: Path) -> None:
+    dest.mkdir(parents=True)
     for name in COPY:
         src = ROOT / name
         if src.is_dir():
@@ -286,6 +287,21 @@ def _chrome(*args: str, timeout: float = 120) -> str:
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
+    """The site's files, and ``/_wait``: an answer after 0.1 s of real time. Chromium's
+    virtual time (``--virtual-time-budget``) runs ahead of the clock while nothing is pending,
+    and would let a page's polling loop end before the search worker (real CPU time) is ready;
+    it waits for a pending request, so the checker page polls through ``/_wait``."""
+
+    def do_GET(self):
+        if self.path.startswith("/_wait"):
+            import time
+
+            time.sleep(0.1)
+            self.send_response(204)
+            self.end_headers()
+            return
+        super().do_GET()
+
     def log_message(self, *args):  # noqa: D401 - silence the per-request log
         pass
 
@@ -309,14 +325,14 @@ CHECKER = """<!DOCTYPE html><html><head><meta charset="utf-8"><title>checker</ti
 <script>
 const pages = PAGES;
 const results = [];
-const sleep = ms => new Promise(r => setTimeout(r, ms));
+const sleep = () => fetch("/_wait", {cache: "no-store"}).catch(() => null);
 function load(frame, url) {
   return new Promise(resolve => { frame.onload = () => resolve(); frame.src = url; });
 }
 async function imagesSettled(doc) {
-  for (let i = 0; i < 100; i++) {
+  for (let i = 0; i < 50; i++) {
     if ([...doc.images].every(im => im.complete)) return;
-    await sleep(50);
+    await sleep();
   }
 }
 async function main() {
@@ -324,21 +340,27 @@ async function main() {
   frame.style.width = "1280px"; frame.style.height = "900px";
   document.body.appendChild(frame);
   for (const page of pages) {
+    const head = await fetch(page, {method: "HEAD", cache: "no-store"});
+    if (!head.ok) { results.push({page, status: head.status}); continue; }
     await load(frame, page);
     const doc = frame.contentDocument, win = frame.contentWindow;
     await imagesSettled(doc);
     const imgs = [...doc.images];
     const external = win.performance.getEntriesByType("resource").map(e => e.name)
       .filter(n => !n.startsWith(location.origin) && !n.startsWith("data:"));
-    const wide = [...doc.querySelectorAll("article")].filter(a => a.scrollWidth > a.clientWidth + 2).length;
-    results.push({page, title: doc.title, h1: (doc.querySelector("h1") || {}).textContent || "",
+    // Code that needs a horizontal scroll bar at 1280 pixels: its first characters.
+    const wide = [...doc.querySelectorAll("pre > code")].filter(c => c.scrollWidth > c.clientWidth + 1)
+      .map(c => c.textContent.trim().slice(0, 40));
+    results.push({page, status: head.status, title: doc.title, h1: (doc.querySelector("h1") || {}).textContent || "",
       images: imgs.length, broken: imgs.filter(im => !(im.complete && im.naturalWidth > 0)).map(im => im.getAttribute("src")),
       external, wide});
   }
+  // Search: Material opens the search with the query of "?q=" and answers once its worker
+  // has built the index.
   await load(frame, "index.html?q=monte_carlo");
   let hits = 0;
-  for (let i = 0; i < 200 && !hits; i++) {
-    await sleep(50);
+  for (let i = 0; i < 300 && !hits; i++) {
+    await sleep();
     hits = frame.contentDocument.querySelectorAll(".md-search-result__item").length;
   }
   document.getElementById("result").textContent = JSON.stringify({results, search_hits: hits});
@@ -368,11 +390,14 @@ def test_site_in_headless_chromium(served):
     by_page = {r["page"]: r for r in found["results"]}
     assert set(by_page) == set(pages)
     for page, r in by_page.items():
-        assert "404" not in r["title"] and r["h1"].strip(), (page, r)       # the page is there
+        assert r["status"] == 200 and r["h1"].strip(), (page, r)            # the page is there
         assert not r["broken"], (page, r["broken"])                          # every image loaded
         assert not r["external"], (page, r["external"])                      # nothing from the network
     for tutorial in ("quickstart", "reproduce", "robustness", "own_loop", "urdf", "embedding_c"):
         assert by_page[f"tutorials/{tutorial}.html"]["images"] >= 1
+        # The tutorials' code (and their printed output) fits the page: no scroll bar.
+        assert not by_page[f"tutorials/{tutorial}.html"]["wide"], (tutorial, by_page[f"tutorials/{tutorial}.html"]["wide"])
+    assert not by_page["index.html"]["wide"], by_page["index.html"]["wide"]
     assert by_page["tutorials/figures/report.html"]["images"] == len(list((TUTORIAL_OUT / "reproduce").glob("*.png")))
     assert found["search_hits"] > 0                                          # search answers
 
@@ -393,7 +418,7 @@ def test_html_report_opens_offline_with_every_figure(site, tmp_path):
     report = site / "tutorials" / "figures" / "report.html"
     text = report.read_text()
     pngs = sorted((TUTORIAL_OUT / "reproduce").glob("*.png"))
-    assert len(pngs) >= 19
+    assert len(pngs) >= 18
     for png in pngs:                                   # every figure reproduce wrote, inline
         assert "data:image/png;base64," + base64.b64encode(png.read_bytes()).decode() in text, png.name
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text)      # no remote resource

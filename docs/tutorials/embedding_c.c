@@ -1,6 +1,6 @@
-/* A DITSMPC loop in C (docs/tutorials/embedding_c.md): the controller and the plant come from
- * the JSON documents Python wrote (Controller.to_json(), Plant.to_json()); the reference is
- * computed here. Prints one line per step: t, q1, q2, tau1, tau2.
+/* A DITSMPC loop in C (docs/tutorials/embedding_c.md): the controller and the plant
+ * come from the JSON documents Python wrote (Controller.to_json(), Plant.to_json());
+ * the reference is computed here. Prints one line per step: t, q1, q2, tau1, tau2.
  *
  *   embedding_c controller.json plant.json STEPS */
 #include <math.h>
@@ -32,7 +32,10 @@ static void reference(double t, double r[4]) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 4) { fprintf(stderr, "usage: %s controller.json plant.json STEPS\n", argv[0]); return 2; }
+    if (argc != 4) {
+        fprintf(stderr, "usage: %s controller.json plant.json STEPS\n", argv[0]);
+        return 2;
+    }
     size_t len;
     char *text = slurp(argv[1], &len);
     ditsmpc_controller *ctrl = NULL;
@@ -64,7 +67,8 @@ int main(int argc, char **argv) {
             return 1;
         }
         printf("%.17g %.17g %.17g %.17g %.17g\n", k * ts, s[0], s[1], tau[0], tau[1]);
-        if (ditsmpc_plant_step(plant, s, 4, tau, 2, ts, 10, next, 4) != DITSMPC_STATUS_OK) {
+        rc = ditsmpc_plant_step(plant, s, 4, tau, 2, ts, 10, next, 4);
+        if (rc != DITSMPC_STATUS_OK) {
             fprintf(stderr, "plant: %s\n", ditsmpc_plant_last_error(plant));
             return 1;
         }
