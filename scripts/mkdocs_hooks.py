@@ -39,6 +39,11 @@ ROOT_PAGES = {
 #: The tutorials, in the order they run (the C one last: it needs the C library).
 TUTORIALS = ("quickstart", "reproduce", "robustness", "own_loop", "urdf", "embedding_c")
 
+#: Pages whose tables are wide (10 columns and more): shown without the table of contents
+#: beside them, so that the tables fit a 1280-pixel screen (the Markdown files stay plain, with
+#: no front matter for GitHub to show).
+WIDE_PAGES = {"REPRODUCTION.md", "PRESETS.md", "BENCHMARKS.md", "MULTI_DOF.md"}
+
 #: Seconds each tutorial took in this build (read by tests/test_docs.py through the log).
 TIMINGS: Dict[str, float] = {}
 
@@ -87,3 +92,11 @@ def on_files(files: Files, config: Any) -> Files:
     for path in figures:
         files.append(File.generated(config, f"tutorials/figures/{path.name}", abs_src_path=str(path)))
     return files
+
+
+def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
+    if page.file.src_uri in WIDE_PAGES:
+        hide = page.meta.setdefault("hide", [])
+        if "toc" not in hide:
+            hide.append("toc")
+    return markdown

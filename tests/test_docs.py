@@ -351,7 +351,10 @@ async function main() {
     // Code that needs a horizontal scroll bar at 1280 pixels: its first characters.
     const wide = [...doc.querySelectorAll("pre > code")].filter(c => c.scrollWidth > c.clientWidth + 1)
       .map(c => c.textContent.trim().slice(0, 40));
-    results.push({page, status: head.status, title: doc.title, h1: (doc.querySelector("h1") || {}).textContent || "",
+    // Tables that need a horizontal scroll bar (Material wraps each in a scrolling box).
+    const wideTables = [...doc.querySelectorAll(".md-typeset__scrollwrap")]
+      .filter(w => w.scrollWidth > w.clientWidth + 1).length;
+    results.push({page, status: head.status, title: doc.title, wideTables, h1: (doc.querySelector("h1") || {}).textContent || "",
       images: imgs.length, broken: imgs.filter(im => !(im.complete && im.naturalWidth > 0)).map(im => im.getAttribute("src")),
       external, wide});
   }
@@ -397,6 +400,8 @@ def test_site_in_headless_chromium(served):
         assert by_page[f"tutorials/{tutorial}.html"]["images"] >= 1
         # The tutorials' code (and their printed output) fits the page: no scroll bar.
         assert not by_page[f"tutorials/{tutorial}.html"]["wide"], (tutorial, by_page[f"tutorials/{tutorial}.html"]["wide"])
+        assert not by_page[f"tutorials/{tutorial}.html"]["wideTables"], tutorial
+    print({p: r["wideTables"] for p, r in by_page.items() if r.get("wideTables")})  # for the record (-s)
     assert not by_page["index.html"]["wide"], by_page["index.html"]["wide"]
     assert by_page["tutorials/figures/report.html"]["images"] == len(list((TUTORIAL_OUT / "reproduce").glob("*.png")))
     assert found["search_hits"] > 0                                          # search answers

@@ -1,6 +1,7 @@
-/* A DITSMPC loop in C (docs/tutorials/embedding_c.md): the controller and the plant
- * come from the JSON documents Python wrote (Controller.to_json(), Plant.to_json());
- * the reference is computed here. Prints one line per step: t, q1, q2, tau1, tau2.
+/* A DITSMPC loop in C (docs/tutorials/embedding_c.md): the controller and the
+ * plant come from the JSON documents Python wrote (Controller.to_json(),
+ * Plant.to_json()); the reference is computed here. Prints one line per step:
+ * t, q1, q2, tau1, tau2.
  *
  *   embedding_c controller.json plant.json STEPS */
 #include <math.h>
@@ -23,7 +24,7 @@ static char *slurp(const char *path, size_t *len) {
     return buf;
 }
 
-/* The reference r(t) = [sin t/2, cos t/2, cos(t/2)/2, -sin(t/2)/2] (rad, rad/s). */
+/* r(t) = [sin t/2, cos t/2, cos(t/2)/2, -sin(t/2)/2] (rad, rad/s). */
 static void reference(double t, double r[4]) {
     r[0] = sin(0.5 * t);
     r[1] = cos(0.5 * t);
@@ -63,10 +64,12 @@ int main(int argc, char **argv) {
         reference((k + 1) * ts, r_next);
         int rc = ditsmpc_controller_step(ctrl, s, 4, r, 4, r_next, 4, tau, 2);
         if (rc != DITSMPC_STATUS_OK) {
-            fprintf(stderr, "step %ld: %s\n", k, ditsmpc_controller_last_error(ctrl));
+            fprintf(stderr, "step %ld: %s\n", k,
+                    ditsmpc_controller_last_error(ctrl));
             return 1;
         }
-        printf("%.17g %.17g %.17g %.17g %.17g\n", k * ts, s[0], s[1], tau[0], tau[1]);
+        printf("%.17g %.17g %.17g %.17g %.17g\n", k * ts, s[0], s[1], tau[0],
+               tau[1]);
         rc = ditsmpc_plant_step(plant, s, 4, tau, 2, ts, 10, next, 4);
         if (rc != DITSMPC_STATUS_OK) {
             fprintf(stderr, "plant: %s\n", ditsmpc_plant_last_error(plant));

@@ -35,3 +35,15 @@ print(len(pngs), "figures, e.g.", pngs[0])
 size = (OUT / "report.html").stat().st_size
 print(f"report.html: {size // 1024} KiB, self-contained")
 # --8<-- [end:read]
+
+# For the page: the medians of table.csv beside the paper's numbers (the 5-95 % ranges are in
+# table.md and report.html).
+lines = ["| experiment | preset | method | MSE median (rad²) | IAFV median (N m) | diverged "
+         "| paper MSE | paper IAFV |", "|---|---|---|---|---|---|---|---|"]
+for r in rows:
+    div = float(r["divergence_rate"])
+    med = ("diverged", "diverged") if div >= 1 else (f"{float(r['mse_median']):.3g}", f"{float(r['iafv_median']):.3g}")
+    paper = [("—" if v == "nan" else f"{float(v):.3g}") for v in (r["paper_mse"], r["paper_iafv"])]
+    lines.append(f"| {r['experiment']} | {r['preset']} | {r['method'].upper()} | {med[0]} | {med[1]} "
+                 f"| {100 * div:.0f} % of {r['seeds']} | {paper[0]} | {paper[1]} |")
+(OUT / "table_medians.md").write_text("\n".join(lines) + "\n")

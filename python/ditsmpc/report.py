@@ -63,8 +63,11 @@ def verdicts(rows: Sequence[Dict[str, Any]]) -> List[Tuple[str, str, str]]:
                     out.append((claim, f"diverged on all {r['seeds']} seeds", "not reproduced"))
                 else:
                     med = r[col + "_median"]
-                    out.append((claim, f"median {med:.3g} over {r['seeds']} seeds, {100 * r['divergence_rate']:.0f} % diverged",
-                                _ratio_verdict(med, r["paper_" + col])))
+                    verdict = _ratio_verdict(med, r["paper_" + col])
+                    if (m, col, preset) == ("ditsmpc", "iafv", "stable"):
+                        # scenarios.PAPER_SIGMA was calibrated on this number (REPRODUCTION.md).
+                        verdict += ", by construction: the noise level was calibrated on it"
+                    out.append((claim, f"median {med:.3g} over {r['seeds']} seeds, {100 * r['divergence_rate']:.0f} % diverged", verdict))
         for metric, col in (("MSE", "mse"), ("IAFV", "iafv")):
             claim = f"{metric} ordering DITSMPC < ADITSMC < DITSMC ({preset} preset)"
             if any(got[m]["divergence_rate"] >= 1.0 for m in ORDER):  # type: ignore[index]

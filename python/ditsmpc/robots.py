@@ -23,25 +23,63 @@ __all__ = ["DATA", "arm2", "panda", "planar", "puma560", "ur5"]
 
 
 def puma560() -> SerialArm:
-    """PUMA 560 (Armstrong, Khatib and Burdick 1986), gravity ``[0, 0, -9.81]``."""
+    """PUMA 560 (Armstrong, Khatib and Burdick 1986), 6 joints, gravity ``[0, 0, -9.81]``.
+
+    Examples
+    --------
+    >>> arm = ditsmpc.robots.puma560()
+    >>> arm.n_joints, arm.n_states
+    (6, 12)
+    """
     return SerialArm.builtin("puma560")
 
 
 def panda() -> SerialArm:
-    """Franka Emika Panda, 7 joints, from the vendored URDF (tip ``panda_hand``)."""
+    """Franka Emika Panda, 7 joints, from the vendored URDF (tip ``panda_hand``).
+
+    Examples
+    --------
+    >>> ditsmpc.robots.panda().joint_names[:2]
+    ['panda_joint1', 'panda_joint2']
+    """
     return SerialArm.builtin("panda")
 
 
 def ur5() -> SerialArm:
-    """Universal Robots UR5, 6 joints, from the vendored URDF."""
+    """Universal Robots UR5, 6 joints, from the vendored URDF.
+
+    Examples
+    --------
+    >>> ditsmpc.robots.ur5().n_joints
+    6
+    """
     return SerialArm.builtin("ur5")
 
 
 def planar(n: int) -> SerialArm:
-    """An ``n``-link planar arm (1 <= n <= 7) in the vertical x-y plane."""
+    """An ``n``-link planar arm (1 <= n <= 7) in the vertical x-y plane (1 m, 1 kg links).
+
+    Raises
+    ------
+    ParameterError
+        ``n`` outside 1..7.
+
+    Examples
+    --------
+    >>> ditsmpc.robots.planar(4).n_joints
+    4
+    """
     return SerialArm.builtin("planar", n)
 
 
 def arm2() -> SerialArm:
-    """The paper's 2-DOF arm with physical links (l1 = 1 m, m1 = m2 = 10 kg, g = 9.8)."""
+    """The paper's 2-DOF arm with physical links (l1 = 1 m, m1 = m2 = 10 kg, g = 9.8), whose
+    ``M``, ``C``, ``G`` equal ``Arm2``'s.
+
+    Examples
+    --------
+    >>> q = [0.3, -0.2]
+    >>> bool(np.allclose(ditsmpc.robots.arm2().mass_matrix(q), Arm2().mass_matrix(q)))
+    True
+    """
     return SerialArm.builtin("arm2")
