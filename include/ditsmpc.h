@@ -114,8 +114,8 @@ int ditsmpc_controller_step(struct ditsmpc_controller *h,
 int ditsmpc_controller_reset(struct ditsmpc_controller *h);
 
 /*
- The diagnostics JSON (the keys of Python's `Controller.diagnostics()`: `CB` and the law's
- matrices as lists of rows, `condition`, `zero_dynamics` as `[re, im]` pairs, `<name>_norm`)
+ The diagnostics JSON (the keys of Python's `Controller.diagnostics()`: `CB`, the law's
+ matrices and the model `A`, `B`, `C` as lists of rows, `condition`, `zero_dynamics` as `[re, im]` pairs, `<name>_norm`)
  at the model's linearization point. Writes a NUL-terminated text into `buf` when
  `buf_len >= *needed`; `*needed` (bytes including the NUL) is always set on success or
  `DITSMPC_STATUS_BUFFER_TOO_SMALL`. `buf` may be null when `buf_len` is 0 (a size query).

@@ -44,7 +44,7 @@ TUTORIALS = ("quickstart", "reproduce", "robustness", "own_loop", "urdf", "embed
 #: no front matter for GitHub to show).
 WIDE_PAGES = {"REPRODUCTION.md", "PRESETS.md", "BENCHMARKS.md", "MULTI_DOF.md"}
 
-#: Seconds each tutorial took in this build (read by tests/test_docs.py through the log).
+#: Seconds each tutorial took in this build (also printed, one INFO line each).
 TIMINGS: Dict[str, float] = {}
 
 

@@ -223,7 +223,7 @@ def test_api_reference_is_read_from_the_stub(site):
     assert "Arm2(v:Optional[float]=None,q01:Optional[float]=None" in plants
 
 
-COPY = ("mkdocs.yml", "README.md", "ARCHITECTURE.md", "BENCHMARKS.md", "CHANGELOG.md", "docs", "python", "scripts", "include", "examples")
+COPY = ("mkdocs.yml", "README.md", "ARCHITECTURE.md", "BENCHMARKS.md", "CHANGELOG.md", "docs", "python", "scripts")
 
 
 def _copy_tree(dest: Path) -> None:
