@@ -238,31 +238,24 @@ def _copy_tree(dest: Path) -> None:
 
 
 def test_strict_build_fails_on_a_broken_copy(site, tmp_path):
-    """The same sources build in strict mode; a docstring referencing a name that does not
-    exist, or a page linking to a page that does not exist, fails the build and names it."""
-    good = tmp_path / "good"
-    _copy_tree(good)
-    proc = _build(good, tmp_path / "good-site", DITSMPC_DOCS_TUTORIALS="reuse")
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-
+    """A copy of the sources that built the site (in strict mode, with no warning), with two
+    faults: a docstring referencing a name that does not exist, and a page linking to a page
+    that does not exist. The strict build fails, and its only warnings are those two."""
     bad = tmp_path / "bad"
-    shutil.copytree(good, bad)
+    _copy_tree(bad)
     sim = bad / "python" / "ditsmpc" / "simulate.py"
     text = sim.read_text()
     marker = "One closed-loop run of ``controller``"
     assert marker in text
     sim.write_text(text.replace(marker, "See [ditsmpc.NoSuchFunction][]. " + marker, 1))
-    proc = _build(bad, tmp_path / "bad-site", DITSMPC_DOCS_TUTORIALS="reuse")
-    assert proc.returncode != 0
-    assert "NoSuchFunction" in proc.stdout + proc.stderr
-    assert "strict mode" in proc.stdout + proc.stderr
-
-    bad2 = tmp_path / "bad2"
-    shutil.copytree(good, bad2)
-    page = bad2 / "docs" / "tutorials" / "quickstart.md"
+    page = bad / "docs" / "tutorials" / "quickstart.md"
     page.write_text(page.read_text() + "\nSee [a page that is not there](missing_page.md).\n")
-    proc = _build(bad2, tmp_path / "bad2-site", DITSMPC_DOCS_TUTORIALS="reuse")
-    assert proc.returncode != 0 and "missing_page.md" in proc.stdout + proc.stderr
+    proc = _build(bad, tmp_path / "bad-site", DITSMPC_DOCS_TUTORIALS="reuse")
+    log = proc.stdout + proc.stderr
+    assert proc.returncode != 0 and "Aborted with 2 warnings in strict mode" in log, log[-3000:]
+    warnings = [line for line in log.splitlines() if line.startswith("WARNING")]
+    assert len(warnings) == 2, warnings
+    assert any("NoSuchFunction" in w for w in warnings) and any("missing_page.md" in w for w in warnings), warnings
 
 
 # --------------------------------------------------------------------------------------------

@@ -147,33 +147,23 @@ def test_batch_tables_carry_units_from_metrics(tmp_path):
     assert ditsmpc.open_store(tmp_path / "sw").attrs["units"] == units == stored.attrs["units"]
 
 
-def _rows():
-    from ditsmpc.reproduce import run_table
+def _csv_rows(path):
+    """``table.csv`` back as the rows ``reproduce`` returned (numbers as floats)."""
+    import csv
 
-    return run_table(["paper", "stable"], 2, progress=False)
-
-
-def test_report_verdicts_follow_the_numbers():
-    rows = _rows()
-    verdicts = {c: v for c, _, v in report.verdicts(rows)}
-    # The paper preset diverges for every law: nothing of it is reproduced.
-    assert all(v == "not reproduced" for c, v in verdicts.items() if "(paper preset)" in c)
-    # The stable preset's IAFV ordering DITSMPC < ADITSMC < DITSMC holds, its MSE ordering not
-    # (ADITSMC < DITSMPC), as docs/REPRODUCTION.md reports.
-    assert verdicts["IAFV ordering DITSMPC < ADITSMC < DITSMC (stable preset)"] == "reproduced"
-    assert verdicts["MSE ordering DITSMPC < ADITSMC < DITSMC (stable preset)"] == "not reproduced"
-    # A verdict is the factor between the medians: recomputed here.
-    r = next(r for r in rows if r["experiment"] == "Table 2" and r["preset"] == "stable" and r["method"] == "ditsmpc")
-    f = max(r["iafv_median"] / 5.22e3, 5.22e3 / r["iafv_median"])
-    assert verdicts["DITSMPC IAFV 5.22e+03 (stable preset)"].startswith("reproduced" if f <= 2 else "same order" if f <= 10 else "not")
-    assert report._ratio_verdict(1.0, 1.5) == "reproduced (factor 1.5)"
-    assert report._ratio_verdict(1.0, 5.0).startswith("same order")
-    assert report._ratio_verdict(1.0, 50.0).startswith("not reproduced")
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k, v in r.items():
+            if k not in ("experiment", "preset", "method", "scenario", "overrides"):
+                r[k] = float(v)
+    return rows
 
 
-def test_reproduce_html_from_the_command_line(tmp_path, monkeypatch):
+def test_reproduce_html_and_its_verdicts(tmp_path):
     """``--html --no-figures``: the report without figures (the one with every figure is
-    checked on the built site, tests/test_docs.py); the default outputs are still written."""
+    checked on the built site, tests/test_docs.py); the default outputs are still written, and
+    the verdicts follow the numbers of the run."""
     from ditsmpc.cli import main
 
     out = tmp_path / "rep"
@@ -184,10 +174,32 @@ def test_reproduce_html_from_the_command_line(tmp_path, monkeypatch):
     assert ditsmpc.__version__ in text and "No figures" in text
     assert text.count("<tr>") >= 17 and "<img" not in text
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text)
+
+    rows = _csv_rows(out / "table.csv")
+    verdicts = {c: v for c, _, v in report.verdicts(rows)}
+    for claim, verdict in verdicts.items():
+        assert f"<td>{claim.replace('<', '&lt;')}</td>" in text and verdict.replace("<", "&lt;") in text
+    # The paper preset diverges for every law: nothing of it is reproduced.
+    assert all(v == "not reproduced" for c, v in verdicts.items() if "(paper preset)" in c)
+    # The stable preset's IAFV ordering DITSMPC < ADITSMC < DITSMC holds, its MSE ordering not
+    # (ADITSMC < DITSMPC), as docs/REPRODUCTION.md reports.
+    assert verdicts["IAFV ordering DITSMPC < ADITSMC < DITSMC (stable preset)"] == "reproduced"
+    assert verdicts["MSE ordering DITSMPC < ADITSMC < DITSMC (stable preset)"] == "not reproduced"
+    # A verdict is the factor between the medians: recomputed here.
+    for m, paper in (("aditsmc", 6.97e3), ("ditsmc", 1.85e4)):
+        r = next(r for r in rows if r["experiment"] == "Table 2" and r["preset"] == "stable" and r["method"] == m)
+        f = max(r["iafv_median"] / paper, paper / r["iafv_median"])
+        want = "reproduced" if f <= 2 else "same order" if f <= 10 else "not reproduced"
+        assert verdicts[f"{m.upper()} IAFV {paper:.3g} (stable preset)"].startswith(want)
+    assert "by construction" in verdicts["DITSMPC IAFV 5.22e+03 (stable preset)"]
+    assert report._ratio_verdict(1.0, 1.5) == "reproduced (factor 1.5)"
+    assert report._ratio_verdict(1.0, 5.0).startswith("same order")
+    assert report._ratio_verdict(1.0, 50.0).startswith("not reproduced")
+
     # Without --html no report is written.
     out2 = tmp_path / "rep2"
-    assert main(["reproduce", "--seeds", "1", "--no-figures", "--no-progress", "--out", str(out2)]) == 0
-    assert not (out2 / "report.html").exists()
+    assert main(["reproduce", "--seeds", "1", "--preset", "stable", "--no-figures", "--no-progress", "--out", str(out2)]) == 0
+    assert (out2 / "table.md").is_file() and not (out2 / "report.html").exists()
 
 
 def test_report_inlines_every_png_given(tmp_path):
