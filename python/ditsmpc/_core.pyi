@@ -75,13 +75,14 @@ Examples
 {'mse': 'rad^2', 'iafv': 'N m', 'max_abs_error': 'rad', 'rms_torque': 'N m', 'chattering': '1'}
 """
 ESTIMATORS: Tuple[str, ...]
-"""The registered disturbance estimators (``Controller(..., estimator=...)``); ``"delay"`` is
-the one-step delay estimate of eq. 15.
+"""The registered disturbance estimators (``Controller(..., estimator=...)``): ``"delay"`` is
+the one-step delay estimate of eq. 15; ``"ndob"``, ``"eso"`` and ``"kalman"`` are the observers
+of docs/OBSERVERS.md.
 
 Examples
 --------
 >>> ditsmpc.ESTIMATORS
-('delay',)
+('delay', 'ndob', 'eso', 'kalman')
 """
 MAX_THREADS: int
 """The largest ``n_threads`` of a batch (rows never depend on the thread count)."""
@@ -625,14 +626,29 @@ class Controller:
         Default ``1.0``. Factor on each increment of ``F`` (eq. 11) (s); the stable preset uses ``Ts`` (P2).
     tau_max : array of shape (n_joints,)
         Default ``None``. Torque limit per joint (N m) with anti-windup; None: no limit.
-    d_init : array of shape (n_joints,)
-        Default ``None``. The delay estimate before the first measurement (rad); None: zero.
+    d_init : array of shape (n_joints,) or "model"
+        Default ``None``. The disturbance estimate ``C D(-1)`` before the first measurement
+        (rad); None: zero (the paper's choice); ``"model"``: the estimate that makes the first
+        torque the model's gravity torque ``G(q(0))`` at the first measured state.
     f_init : array of shape (n_joints,)
         Default ``None``. ``F(-1)`` (rad^alpha s); None: zero.
     max_condition : float
         Default ``10000000000.0``. Largest 1-norm condition number of ``C B`` accepted (``ModelError`` beyond).
     estimator : str
-        Default ``"delay"``. The disturbance estimator (``ditsmpc.ESTIMATORS``).
+        Default ``"delay"``. The disturbance estimator (``ditsmpc.ESTIMATORS``): ``"delay"``
+        (eq. 15), ``"ndob"``, ``"eso"``, ``"kalman"`` (docs/OBSERVERS.md).
+    observer_bandwidth : float
+        Default ``None``. Bandwidth ``w`` of ``ndob`` and ``eso`` (rad/s); None: ``0.5 / Ts``.
+        At least ``2 / Ts`` is refused (the discrete observer would be unstable).
+    kalman_q : float
+        Default ``1e-08``. ``kalman``'s process noise variance of the random-walk disturbance
+        (output units squared per step), positive.
+    kalman_r : float
+        Default ``1e-08``. ``kalman``'s measurement noise variance of the one-step residual
+        (output units squared), positive.
+    kalman_p0 : float
+        Default ``None``. ``kalman``'s initial error variance; None: the steady-state filter,
+        a value: the time-varying filter from it.
     output_matrix : array of shape (n_joints, n_states)
         Default ``None``. ``C`` of the output ``y = C s``; None: the link position with the lead ``kappa``.
     N : int

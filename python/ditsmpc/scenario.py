@@ -256,7 +256,16 @@ def _step(d: Dict[str, Any]) -> "StepDisturbance":
 
 @dataclass(frozen=True)
 class StepDisturbance:
-    """A torque ``amplitude`` (N m) on ``joint`` from ``time`` (s) on."""
+    """A torque ``amplitude`` (N m) on ``joint`` (0-based) from ``time`` (s) on, added to the
+    true plant's input (``Scenario(step_disturbances=[...])``).
+
+    Examples
+    --------
+    >>> step = StepDisturbance(joint=1, amplitude=20.0, time=5.0)
+    >>> sc = Scenario(scenarios.paper_main.reference, duration=10.0, step_disturbances=[step])
+    >>> sc.step_disturbances[0].amplitude
+    20.0
+    """
 
     joint: int
     amplitude: float
