@@ -108,6 +108,9 @@ nav:
       - Reproduction report: REPRODUCTION.md
       - Presets and keywords: PRESETS.md
       - Multi-DOF study: MULTI_DOF.md
+      - Multi-DOF study, full table: multi_dof_table.md
+      - Disturbance observers: OBSERVERS.md
+      - Disturbance observers, full table: observers_table.md
       - The study store: STORE.md
       - Embedding (C, C++): EMBEDDING.md
       - Benchmarks: BENCHMARKS.md
