@@ -21,6 +21,7 @@ pub mod linear;
 pub mod metrics;
 pub mod monte_carlo;
 pub mod plant;
+pub mod qp;
 pub mod scenario;
 pub mod serial;
 pub mod simulate;

@@ -41,6 +41,9 @@ pub struct Trajectory {
     pub d: Vec<f64>,
     pub e: Vec<f64>,
     pub h: Vec<f64>,
+    /// `steps`: how many bounds (`tau_max`, `dtau_max`, per joint) the applied torque lies on
+    /// (`Controller::active_bounds`).
+    pub active: Vec<u32>,
 }
 
 /// The outcome of one run (one row of a batch).
@@ -232,6 +235,7 @@ where
         for v in [&mut t.tau, &mut t.d, &mut t.e, &mut t.h] {
             v.reserve(n_steps * N);
         }
+        t.active.reserve(n_steps);
         t
     });
     let mut acc = MetricAccumulator::<N>::default();
@@ -265,6 +269,7 @@ where
                 SVector::<f64, N>::from_fn(|_, _| scenario.sensor_noise_dq * normal(&mut rng));
             measured.column_mut(P::VELOCITY_BLOCK).add_assign(&noise);
         }
+        let prev = traj.as_ref().map(|_| ctrl.previous_torque(&measured));
         let out = match models {
             Some(m) => ctrl.step_with_model(&measured, &r, &r_next, &m[k]),
             None => ctrl.step(&measured, &r, &r_next),
@@ -306,6 +311,9 @@ where
             t.d.extend(d.iter());
             t.e.extend(e.iter());
             t.h.extend(out.h.iter());
+            if let Some(prev) = &prev {
+                t.active.push(ctrl.active_bounds(&out.tau, prev));
+            }
         }
         s = next;
         r = r_next;

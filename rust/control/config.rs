@@ -67,6 +67,12 @@ pub struct SharedConfig {
     /// An infinite entry (no limit on that joint) is `null` in JSON.
     #[serde(with = "limits")]
     pub tau_max: Option<Vec<f64>>,
+    /// Optional torque-rate limit per joint (N m per step): `|tau(t) - tau(t-1)|`, with
+    /// `tau(-1)` the gravity torque at the first measured position. Without DITSMPC's
+    /// `constrained = true`, the rate is clipped after the law (then `tau_max`: the torque
+    /// bound wins) and `F` frozen on the clipped joints, like `tau_max`.
+    #[serde(with = "limits")]
+    pub dtau_max: Option<Vec<f64>>,
     /// `C D(-1)`, the disturbance estimate before the first measurement ([unspecified]; zero).
     pub d_init: Option<Vec<f64>>,
     /// `F(-1)` ([unspecified]; zero).
@@ -95,6 +101,7 @@ impl Default for SharedConfig {
             kappa: 0.0,
             integral_scale: None,
             tau_max: None,
+            dtau_max: None,
             d_init: None,
             f_init: None,
             max_condition: 1e10,
@@ -221,14 +228,16 @@ impl ControllerConfig {
                 crate::error::check_finite(name, v)?;
             }
         }
-        if let Some(t) = &c.tau_max {
-            crate::error::check_len("tau_max", t, n)?;
-            for &v in t {
-                if v.is_nan() || v < 0.0 {
-                    return Err(Error::parameter(
-                        "tau_max",
-                        format!("must be >= 0 (inf allowed), got {v}"),
-                    ));
+        for (name, limit) in [("tau_max", &c.tau_max), ("dtau_max", &c.dtau_max)] {
+            if let Some(t) = limit {
+                crate::error::check_len(name, t, n)?;
+                for &v in t {
+                    if v.is_nan() || v < 0.0 {
+                        return Err(Error::parameter(
+                            name,
+                            format!("must be >= 0 (inf allowed), got {v}"),
+                        ));
+                    }
                 }
             }
         }

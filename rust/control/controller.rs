@@ -7,7 +7,8 @@ use nalgebra::{SMatrix, SVector};
 
 use super::config::{ControllerConfig, ModelMode};
 use super::estimator::{AnyEstimator, Estimate, Observation};
-use super::law::{AnyLaw, LawInput, LawState};
+use super::law::constrained::{QpCell, QpReport};
+use super::law::{AnyLaw, LawConfig, LawInput, LawState};
 use super::model_source::{HeldModel, ModelSource};
 use super::surface::SurfaceParams;
 use crate::error::{check_finite, check_len, Error, Result};
@@ -64,6 +65,10 @@ pub struct Controller<P, const N: usize, const K: usize = 2> {
     user_model: Option<(Vec<f64>, Vec<f64>)>,
     /// Per-joint torque limit (infinite when none).
     tau_max: SVector<f64, N>,
+    /// Per-joint torque-rate limit, when one is set (clipped after the law, see `limit`).
+    dtau_max: Option<SVector<f64, N>>,
+    /// DITSMPC's constrained QP (`constrained = true`): the limits inside the optimization.
+    constrained: Option<QpCell<N>>,
     memory: Memory<N, K>,
 }
 
@@ -102,6 +107,11 @@ where
                 integral_scale: config.integral_scale(),
             },
             tau_max: vector_or(&c.tau_max, f64::INFINITY),
+            dtau_max: c.dtau_max.as_ref().map(|v| SVector::from_column_slice(v)),
+            constrained: match &config.law {
+                LawConfig::Ditsmpc(p) => p.constrained_stage(c).map(QpCell::new),
+                _ => None,
+            },
             uses_model: law.uses_model(),
             law,
             models,
@@ -181,8 +191,21 @@ where
         self.memory = memory;
     }
 
+    /// What the constrained QP did at the last step (`None` without `constrained = true`).
+    pub fn constraint_report(&self) -> Option<QpReport> {
+        self.constrained.as_ref().map(|q| q.lock().report().clone())
+    }
+
+    /// The constrained QP stage, for tests and benchmarks.
+    pub fn constrained_stage(&self) -> Option<&QpCell<N>> {
+        self.constrained.as_ref()
+    }
+
     /// Clears the memory: back to the state right after construction.
     pub fn reset(&mut self) {
+        if let Some(q) = &self.constrained {
+            q.lock().forget();
+        }
         self.memory.f_prev = vector_or(&self.config.shared.f_init, 0.0);
         self.memory.estimator.reset(&self.config.shared);
         self.memory.law = self.law.initial_state();
@@ -317,7 +340,10 @@ where
             cb_inv: &model.cb_inv,
         };
         let (raw, law) = self.law.torque(input, Some(model), &mem.law, &self.plant)?;
-        let tau = self.limit(&raw, Some((&mut f, &mem.f_prev)))?;
+        let tau = match &self.constrained {
+            None => self.limit(&raw, Some((&mut f, &mem.f_prev)), s)?,
+            Some(qp) => self.constrained_torque(qp, &raw, &input, &m.cb, (&mut f, &mem.f_prev))?,
+        };
         let predicted = m.predict(s, &tau);
         if !(f.iter().all(|v| v.is_finite()) && predicted.iter().all(|v| v.is_finite())) {
             return Err(Error::parameter(
@@ -354,7 +380,7 @@ where
             cb_inv: &zero_matrix,
         };
         let (raw, law) = self.law.torque(input, None, &mem.law, &self.plant)?;
-        let tau = self.limit(&raw, None)?;
+        let tau = self.limit(&raw, None, s)?;
         Ok(Next {
             out: StepOutput { tau, h: *e, e: *e },
             f: mem.f_prev,
@@ -370,12 +396,16 @@ where
         &self,
         raw: &SVector<f64, N>,
         integral: Option<(&mut SVector<f64, N>, &SVector<f64, N>)>,
+        s: &FullState<N, K>,
     ) -> Result<SVector<f64, N>> {
         if !raw.iter().all(|v| v.is_finite()) {
             return Err(Error::parameter(
                 "s",
                 "the control law produced a non-finite torque at this state",
             ));
+        }
+        if let Some(d) = &self.dtau_max {
+            return Ok(self.limit_rate(raw, integral, s, d));
         }
         let mut tau = *raw;
         let mut integral = integral;
@@ -385,6 +415,86 @@ where
                 if let Some((f, f_prev)) = integral.as_mut() {
                     f[i] = f_prev[i];
                 }
+            }
+        }
+        Ok(tau)
+    }
+
+    /// The torque applied at the previous step; before the first step (for the first rate
+    /// limit) the gravity (equilibrium) torque at the measured position `s`.
+    pub fn previous_torque(&self, s: &FullState<N, K>) -> SVector<f64, N> {
+        match &self.memory.last_tau {
+            Some(t) => *t,
+            None => self.plant.equilibrium(&self.plant.link(s).q).1,
+        }
+    }
+
+    /// How many bounds the torque `tau` lies on (`|tau_i| >= tau_max_i` and
+    /// `|tau_i - prev_i| >= dtau_max_i`, both within 1e-12 relative), `prev` the previous torque.
+    pub fn active_bounds(&self, tau: &SVector<f64, N>, prev: &SVector<f64, N>) -> u32 {
+        let on = |v: f64, bound: f64| bound.is_finite() && v >= bound - 1e-12 * bound.max(1.0);
+        let mut n = 0;
+        for i in 0..N {
+            n += u32::from(on(tau[i].abs(), self.tau_max[i]));
+            if let Some(d) = &self.dtau_max {
+                n += u32::from(on((tau[i] - prev[i]).abs(), d[i]));
+            }
+        }
+        n
+    }
+
+    /// Rate clipping after the law: `tau` into `[tau(t-1) - dtau_max, tau(t-1) + dtau_max]`,
+    /// then into `[-tau_max, tau_max]` (the torque bound wins); a joint changed by either keeps
+    /// `F(t-1)` (anti-windup, as for `tau_max`).
+    #[inline(never)]
+    fn limit_rate(
+        &self,
+        raw: &SVector<f64, N>,
+        mut integral: Option<(&mut SVector<f64, N>, &SVector<f64, N>)>,
+        s: &FullState<N, K>,
+        d: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let prev = self.previous_torque(s);
+        let mut tau = *raw;
+        for i in 0..N {
+            tau[i] = raw[i]
+                .clamp(prev[i] - d[i], prev[i] + d[i])
+                .clamp(-self.tau_max[i], self.tau_max[i]);
+            if tau[i] != raw[i] {
+                if let Some((f, f_prev)) = integral.as_mut() {
+                    f[i] = f_prev[i];
+                }
+            }
+        }
+        tau
+    }
+
+    /// The constrained DITSMPC step (law/constrained.rs): the QP's first move; a joint whose
+    /// first-move torque or rate bound is active keeps `F(t-1)` (anti-windup).
+    #[inline(never)]
+    fn constrained_torque(
+        &self,
+        qp: &QpCell<N>,
+        raw: &SVector<f64, N>,
+        input: &LawInput<'_, N, K>,
+        cb: &SMatrix<f64, N, N>,
+        integral: (&mut SVector<f64, N>, &SVector<f64, N>),
+    ) -> Result<SVector<f64, N>> {
+        if !raw.iter().all(|v| v.is_finite()) {
+            return Err(Error::parameter(
+                "s",
+                "the control law produced a non-finite torque at this state",
+            ));
+        }
+        let u_eq = input.cb_inv * input.rhs;
+        let prev = self.previous_torque(input.s);
+        let (tau, freeze) =
+            qp.lock()
+                .solve(cb, &u_eq, raw, &input.h, &input.innovation, &prev)?;
+        let (f, f_prev) = integral;
+        for i in 0..N {
+            if freeze[i] {
+                f[i] = f_prev[i];
             }
         }
         Ok(tau)

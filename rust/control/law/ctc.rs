@@ -81,7 +81,7 @@ impl<const N: usize> Law<N> for Ctc<N> {
     type Params = CtcParams;
     type Prepared = ();
     type State = ();
-    const SHARED: &'static [&'static str] = &["Ts", "tau_max"];
+    const SHARED: &'static [&'static str] = &["Ts", "tau_max", "dtau_max"];
     const USES_MODEL: bool = false;
 
     fn new(params: &CtcParams, shared: &SharedConfig) -> Result<Self> {

@@ -5,6 +5,7 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
+use super::constrained::{ConstrainedDitsmpc, QpSolver, MAX_QP_VARIABLES};
 use super::predictive::{PredictiveGains, PredictiveHorizon};
 use super::{Law, LawInput, LawParams, ALL_SHARED};
 use crate::control::config::SharedConfig;
@@ -25,6 +26,15 @@ pub struct DitsmpcParams {
     /// Prediction horizon `N` of eq. 66 (Table 1).
     #[serde(rename = "N")]
     pub horizon: usize,
+    /// Control horizon `Nc` (move blocking: `u_mp(t+k) = u_mp(t+Nc-1)` for `k >= Nc`);
+    /// `None`: `N` (the paper's eq. 66).
+    #[serde(rename = "Nc")]
+    pub control_horizon: Option<usize>,
+    /// Torque and rate limits inside the predictive QP (docs/CONSTRAINTS.md) instead of
+    /// clipping after the closed form.
+    pub constrained: bool,
+    /// The QP solver of `constrained = true`.
+    pub solver: QpSolver,
 }
 
 impl Default for DitsmpcParams {
@@ -32,12 +42,15 @@ impl Default for DitsmpcParams {
         Self {
             y_weight: 4500.0,
             horizon: 10,
+            control_horizon: None,
+            constrained: false,
+            solver: QpSolver::ActiveSet,
         }
     }
 }
 
 impl LawParams for DitsmpcParams {
-    fn validate(&self, _n: usize) -> Result<()> {
+    fn validate(&self, n: usize) -> Result<()> {
         check_non_negative("Y", self.y_weight)?;
         if self.horizon < 1 || self.horizon > MAX_HORIZON {
             return Err(Error::parameter(
@@ -45,7 +58,59 @@ impl LawParams for DitsmpcParams {
                 format!("must lie in [1, {MAX_HORIZON}], got {}", self.horizon),
             ));
         }
+        if let Some(nc) = self.control_horizon {
+            if nc < 1 || nc > self.horizon {
+                return Err(Error::parameter(
+                    "Nc",
+                    format!("must lie in [1, N = {}], got {nc}", self.horizon),
+                ));
+            }
+        }
+        if self.constrained && n * self.control() > MAX_QP_VARIABLES {
+            return Err(Error::parameter(
+                if self.control_horizon.is_some() { "Nc" } else { "N" },
+                format!(
+                    "the constrained QP has n_joints * Nc = {} variables, at most {MAX_QP_VARIABLES} are accepted (set Nc smaller)",
+                    n * self.control()
+                ),
+            ));
+        }
+        if !self.constrained && self.solver != QpSolver::ActiveSet {
+            return Err(Error::parameter(
+                "solver",
+                "applies only with constrained=True",
+            ));
+        }
         Ok(())
+    }
+}
+
+impl DitsmpcParams {
+    /// `Nc` in force.
+    pub fn control(&self) -> usize {
+        self.control_horizon.unwrap_or(self.horizon)
+    }
+
+    /// The QP stage of `constrained = true` with the shared limits (infinite when absent).
+    pub fn constrained_stage<const N: usize>(
+        &self,
+        shared: &SharedConfig,
+    ) -> Option<ConstrainedDitsmpc<N>> {
+        let limit = |v: &Option<Vec<f64>>| {
+            v.as_ref()
+                .map_or(SVector::repeat(f64::INFINITY), |v| SVector::from_column_slice(v))
+        };
+        self.constrained.then(|| {
+            ConstrainedDitsmpc::new(
+                self.horizon,
+                self.control(),
+                shared.lambda1,
+                self.y_weight,
+                self.solver,
+                limit(&shared.tau_max),
+                limit(&shared.dtau_max),
+            )
+        })
     }
 }
 
@@ -65,7 +130,12 @@ impl<const N: usize> Law<N> for Ditsmpc<N> {
     fn new(params: &DitsmpcParams, shared: &SharedConfig) -> Result<Self> {
         params.validate(N)?;
         Ok(Self {
-            horizon: PredictiveHorizon::new(params.horizon, shared.lambda1, params.y_weight),
+            horizon: PredictiveHorizon::blocked(
+                params.horizon,
+                params.control(),
+                shared.lambda1,
+                params.y_weight,
+            ),
             lambda1: shared.lambda1,
         })
     }

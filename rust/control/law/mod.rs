@@ -8,6 +8,7 @@
 //! torque limit and commit; a law sees only `LawInput`.
 
 mod aditsmc;
+pub mod constrained;
 mod ctc;
 mod ditsmc;
 mod ditsmpc;
@@ -25,6 +26,7 @@ use crate::plant::{FullState, Plant, State};
 pub use aditsmc::AditsmcParams;
 pub use ctc::{CtcParams, PerJoint, CTC_BANDWIDTH};
 pub use ditsmc::{DitsmcParams, Switching};
+pub use constrained::{QpReport, QpSolver};
 pub use ditsmpc::DitsmpcParams;
 pub use ditsmpc::MAX_HORIZON;
 
@@ -53,6 +55,7 @@ pub const ALL_SHARED: &[&str] = &[
     "kappa",
     "integral_scale",
     "tau_max",
+    "dtau_max",
     "d_init",
     "f_init",
     "max_condition",

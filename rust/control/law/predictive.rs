@@ -44,22 +44,46 @@ impl<const N: usize> Default for PredictiveGains<N> {
     }
 }
 
+/// `Lb = L E`: entry `(r, c)` counts the steps `k <= r` whose move is block `c`
+/// (`min(k, Nc - 1) = c`).
+pub fn blocking(horizon: usize, control: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(horizon, control, |r, c| {
+        if c + 1 < control {
+            f64::from(u8::from(r >= c))
+        } else if r + 1 >= control {
+            (r + 2 - control) as f64
+        } else {
+            0.0
+        }
+    })
+}
+
 impl PredictiveHorizon {
     /// `horizon` = Nh >= 1, `lambda1` > 0, `y_weight` = Y >= 0 (validated by the caller's config).
     pub fn new(horizon: usize, lambda1: f64, y_weight: f64) -> Self {
+        Self::blocked(horizon, horizon, lambda1, y_weight)
+    }
+
+    /// The gain with move blocking over `control` = Nc in `[1, Nh]` moves.
+    pub fn blocked(horizon: usize, control: usize, lambda1: f64, y_weight: f64) -> Self {
         let l = DMatrix::from_fn(horizon, horizon, |i, j| if i >= j { 1.0 } else { 0.0 });
-        let ltl = l.transpose() * &l;
+        let lb = if control == horizon {
+            l.clone()
+        } else {
+            blocking(horizon, control)
+        };
+        let ltl = lb.transpose() * &lb;
         let eig = ltl.clone().symmetric_eigen();
         let q = &eig.eigenvectors;
         let ones = DVector::from_element(horizon, 1.0);
-        let lt1 = l.transpose() * &ones;
-        let ltl1 = &ltl * &ones;
+        let lt1 = lb.transpose() * &ones;
+        let ltl1 = lb.transpose() * (&l * &ones);
         let a = q.transpose() * lt1;
         let b = q.transpose() * ltl1 * lambda1;
         Self {
             eigenvalues: eig.eigenvalues.iter().copied().collect(),
-            weight_h: (0..horizon).map(|k| q[(0, k)] * a[k]).collect(),
-            weight_g: (0..horizon).map(|k| q[(0, k)] * b[k]).collect(),
+            weight_h: (0..control).map(|k| q[(0, k)] * a[k]).collect(),
+            weight_g: (0..control).map(|k| q[(0, k)] * b[k]).collect(),
             y_weight,
         }
     }
