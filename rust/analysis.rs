@@ -20,6 +20,8 @@ pub struct Diagnostics {
     pub zero_dynamics: Vec<Complex<f64>>,
     /// The law's matrices (name, row-major values, Frobenius norm), e.g. DITSMPC's `K_h`, `K_g`.
     pub law: Vec<(&'static str, Vec<f64>, f64)>,
+    /// Constrained DITSMPC: what the QP did at the last step (active rows, iterations).
+    pub constraints: Option<crate::control::law::QpReport>,
 }
 
 /// The Frobenius norm without overflow or underflow in the squares: the plain norm when it is
@@ -160,6 +162,7 @@ where
                 .into_iter()
                 .map(|(name, m)| (name, row_major(&m), frobenius(&m)))
                 .collect(),
+            constraints: self.constraint_report(),
         })
     }
 }

@@ -133,16 +133,20 @@ ALTERNATIVES = {
     "estimator": "delay", "output_matrix": [[1.0, 0.0, 0.03, 0.0], [0.0, 1.0, 0.0, 0.03]],
     "beta": 0.05, "switching": "reaching", "reach_rate": 5.0, "reach_gain": 2e-3, "varsigma": 50.0,
     "Y": 100.0, "N": 5, "kp": 80.0, "kd": 15.0,
+    "dtau_max": [50.0, 40.0], "constrained": True, "Nc": 5, "solver": "clarabel",
 }
+#: Keywords that apply only together with others (the others set in both controllers).
+COMPANIONS = {"solver": {"constrained": True}}
 
 
 @pytest.mark.parametrize("method", list(ditsmpc.METHODS))
 def test_sweeping_a_keyword_equals_building_the_preset_with_it(method):
     sc = ditsmpc.scenarios.paper_main.replace(duration=0.5)
-    base = Controller.stable(method)
     for keyword in ditsmpc.METHODS[method]:
         value = ALTERNATIVES[keyword]
-        built = Controller.stable(method, **{keyword: value})
+        companions = COMPANIONS.get(keyword, {})
+        base = Controller.stable(method, **companions)
+        built = Controller.stable(method, **companions, **{keyword: value})
         replaced = base.replace(**{keyword: value})
         assert replaced.config == built.config, keyword
         if keyword == "Ts":

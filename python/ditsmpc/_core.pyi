@@ -12,6 +12,7 @@ __all__ = [
     "_check_integer",
     "_check_real",
     "_check_string",
+    "_constrained_qp",
     "_plant_from_json",
     "Arm2",
     "Controller",
@@ -37,6 +38,7 @@ __all__ = [
     "simulate",
     "validate_scenario",
     "check_batch_work",
+    "constrained_qp",
     "MAX_WORK",
     "MAX_BATCH_WORK",
     "zoh",
@@ -209,3 +211,5 @@ class SerialArm(Plant):
     def mass_matrix_dot(self, q: Any, dq: Any) -> npt.NDArray[np.float64]: ...
     def rnea(self, q: Any, dq: Any, ddq: Any) -> npt.NDArray[np.float64]: ...
     def aba(self, q: Any, dq: Any, tau: Any) -> npt.NDArray[np.float64]: ...
+def constrained_qp(cb: _ArrayLike, u_eq: _ArrayLike, h: _ArrayLike, innovation: _ArrayLike, tau_prev: _ArrayLike, tau_max: _ArrayLike, dtau_max: _ArrayLike, N: int, Nc: int, lambda1: float, Y: float, solver: str = "active_set") -> Dict[str, Any]: ...
+def _constrained_qp(cb: _ArrayLike, u_eq: _ArrayLike, h: _ArrayLike, innovation: _ArrayLike, tau_prev: _ArrayLike, tau_max: _ArrayLike, dtau_max: _ArrayLike, N: int, Nc: int, lambda1: float, Y: float, solver: str = "active_set") -> Dict[str, Any]: ...

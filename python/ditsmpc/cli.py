@@ -1,5 +1,5 @@
 """Command line: ``python -m ditsmpc reproduce [--out DIR] [--preset paper|stable|both] [--seeds K]``
-``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial [--seeds K]``."""
+``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial|constraints [--seeds K]``."""
 
 from __future__ import annotations
 
@@ -32,8 +32,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     rep.add_argument("--no-progress", action="store_true")
     cal = sub.add_parser("calibrate", help="sweep the torque-noise sigma against Table 2's DITSMPC IAFV")
     cal.add_argument("--seeds", type=int, default=50)
-    st = sub.add_parser("study", help="studies beyond the paper: 'serial' (every law on the PUMA 560 and the Panda)")
-    st.add_argument("name", choices=["serial"])
+    st = sub.add_parser("study", help="studies beyond the paper: 'serial' (every law on the PUMA 560 and the Panda), "
+                        "'constraints' (limits inside DITSMPC's QP against clipping, docs/CONSTRAINTS.md)")
+    st.add_argument("name", choices=["serial", "constraints"])
     st.add_argument("--out", default="docs", help="output folder of the table, results and figures (default: docs)")
     st.add_argument("--seeds", type=int, default=1000)
     st.add_argument("--no-figures", action="store_true")
@@ -42,6 +43,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     if args.command == "study":
         if args.seeds < 1:
             parser.error("--seeds must be >= 1")
+        if args.name == "constraints":
+            from ditsmpc import study_constraints
+
+            start = time.perf_counter()
+            result = study_constraints.main(args.out, args.seeds, progress=True)
+            print(study_constraints.table(result))
+            print(f"wrote {args.out}/constraints_table.md, constraints_results.json in {time.perf_counter() - start:.1f} s")
+            return 0
         from ditsmpc import study_serial
 
         start = time.perf_counter()

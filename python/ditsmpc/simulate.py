@@ -17,7 +17,9 @@ class SimulationResult:
 
     ``t`` (n_steps + 1,) in s; ``q``, ``dq`` (n_steps + 1, n) in rad, rad/s; ``tau`` (applied
     torque), ``d`` (disturbance torque), both N m, ``e = q - q_r`` (rad) and ``h`` (sliding
-    variable, eq. 10), all (n_steps, n). Metrics as the paper defines them over those rows.
+    variable, eq. 10), all (n_steps, n). ``active_constraints`` (n_steps,): how many bounds
+    (``tau_max``, ``dtau_max`` per joint) the applied torque lies on at each step. Metrics as
+    the paper defines them over those rows.
     A failed run (``success`` False) holds the steps completed before ``failed_step``.
     """
 
@@ -40,6 +42,7 @@ class SimulationResult:
     scenario: str = ""
     seed: int = 0
     config: Dict[str, Any] = field(default_factory=dict)
+    active_constraints: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint32))
 
     @property
     def metrics(self) -> Dict[str, float]:
@@ -97,5 +100,5 @@ def result_from_core(raw: Dict[str, Any], m: Dict[str, Any], controller: _core.C
         t=raw["t"], q=raw["q"], dq=raw["dq"], tau=raw["tau"], d=raw["d"], e=raw["e"], h=raw["h"],
         **{k: m[k] for k in _core.METRICS}, success=raw["success"], message=raw["message"],
         failed_step=raw["failed_step"], method=controller.method, scenario=scenario.name,
-        seed=seed, config=controller.config,
+        seed=seed, config=controller.config, active_constraints=raw["active_constraints"],
     )

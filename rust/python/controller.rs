@@ -413,6 +413,17 @@ impl PyController {
             out.set_item(name, to_array2(py, n, n, values)?)?;
             out.set_item(format!("{name}_norm"), norm)?;
         }
+        // Constrained DITSMPC: the last step's QP (none before the first step).
+        if let Some(rep) = d.constraints {
+            out.set_item("active_constraints", rep.active.len())?;
+            out.set_item(
+                "active_first_move",
+                rep.active.iter().filter(|a| a.1 == 0).count(),
+            )?;
+            out.set_item("active", rep.active)?;
+            out.set_item("solver_iterations", rep.iterations)?;
+            out.set_item("solver_status", if rep.solved { rep.status } else { "not_run" })?;
+        }
         Ok(out)
     }
 

@@ -7,6 +7,7 @@ mod checks;
 mod controller;
 mod convert;
 mod plant;
+mod qp;
 mod serial;
 mod simulate;
 
@@ -32,6 +33,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant::plant_from_json, m)?)?;
     m.add("_plant_from_json", m.getattr("plant_from_json")?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(qp::constrained_qp, m)?)?;
+    m.add("_constrained_qp", m.getattr("constrained_qp")?)?;
     m.add_function(wrap_pyfunction!(batch::monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::metrics, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;

@@ -114,6 +114,10 @@ pub fn run_dict<'py>(
     for (name, v) in [("tau", t.tau), ("d", t.d), ("e", t.e), ("h", t.h)] {
         out.set_item(name, to_array2(py, steps, n, v)?)?;
     }
+    out.set_item(
+        "active_constraints",
+        numpy::PyArray1::from_vec(py, t.active),
+    )?;
     Ok(out)
 }
 

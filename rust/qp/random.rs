@@ -41,6 +41,11 @@ impl<const N: usize> Instance<N> {
     pub fn random(rng: &mut ChaCha8Rng, max_horizon: usize) -> Self {
         let nh = rng.random_range(1..=max_horizon);
         let nc = rng.random_range(1..=nh);
+        Self::random_sized(rng, nh, nc)
+    }
+
+    /// `random` with the horizons given.
+    pub fn random_sized(rng: &mut ChaCha8Rng, nh: usize, nc: usize) -> Self {
         let lambda1 = log_uniform(rng, 0.2, 5.0);
         let cb_scale = log_uniform(rng, 1e-6, 1.0);
         let mut cb = SMatrix::<f64, N, N>::from_fn(|_, _| normal(rng) * 0.3);
@@ -113,6 +118,7 @@ impl<const N: usize> Instance<N> {
         stage: &mut ConstrainedDitsmpc<N>,
         raw: &SVector<f64, N>,
     ) -> Result<(SVector<f64, N>, [bool; N])> {
+        stage.set_limits(self.tau_max, self.dtau_max);
         stage.solve(
             &self.cb,
             &self.u_eq,

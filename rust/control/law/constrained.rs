@@ -131,6 +131,12 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
         }
     }
 
+    /// Replaces the limits (the random instances of the tests and benchmarks).
+    pub fn set_limits(&mut self, tau_max: SVector<f64, N>, dtau_max: SVector<f64, N>) {
+        self.tau_max = tau_max;
+        self.dtau_max = dtau_max;
+    }
+
     pub fn variables(&self) -> usize {
         N * self.nc
     }
