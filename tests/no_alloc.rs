@@ -151,6 +151,31 @@ fn controller_step_does_not_allocate() {
 }
 
 #[test]
+fn constrained_ditsmpc_step_does_not_allocate() {
+    // Limits that bind along the reference (torque and rate), the shipped active-set solver.
+    let sc = scenario(10.0, false);
+    let data: Vec<_> = (0..500).map(|k| inputs(&sc, k)).collect();
+    for model in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
+        let mut c = config(Method::Ditsmpc, model, None);
+        c.shared.tau_max = Some(vec![150.0, 60.0]);
+        c.shared.dtau_max = Some(vec![0.5, 0.5]);
+        if let ditsmpc::config::LawConfig::Ditsmpc(p) = &mut c.law {
+            p.constrained = true;
+        }
+        let mut ctrl = Controller::new(Arm2::default(), c).expect("controller");
+        let mut active = 0;
+        let (n, ()) = allocations(|| {
+            for (s, r, rn) in &data {
+                ctrl.step(s, r, rn).expect("step");
+                active += usize::from(ctrl.constrained_stage().is_some_and(|q| q.lock().report().status == "optimal"));
+            }
+        });
+        assert_eq!(n, 0, "model {model:?}: {n} allocations in 500 constrained steps");
+        assert!(active > 0, "model {model:?}: no step had an active bound");
+    }
+}
+
+#[test]
 fn measured_model_every_k_steps_does_not_allocate() {
     let sc = scenario(10.0, false);
     let data: Vec<_> = (0..300).map(|k| inputs(&sc, k)).collect();

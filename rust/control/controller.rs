@@ -65,11 +65,19 @@ pub struct Controller<P, const N: usize, const K: usize = 2> {
     user_model: Option<(Vec<f64>, Vec<f64>)>,
     /// Per-joint torque limit (infinite when none).
     tau_max: SVector<f64, N>,
-    /// Per-joint torque-rate limit, when one is set (clipped after the law, see `limit`).
-    dtau_max: Option<SVector<f64, N>>,
-    /// DITSMPC's constrained QP (`constrained = true`): the limits inside the optimization.
-    constrained: Option<QpCell<N>>,
+    /// The rate limit or DITSMPC's constrained QP, when either is asked for; `None` (one
+    /// pointer test per step) keeps the default path as it was.
+    extra: Option<Box<ExtraLimits<N>>>,
     memory: Memory<N, K>,
+}
+
+/// Limits beyond `tau_max` clipping.
+#[derive(Debug, Clone, PartialEq)]
+enum ExtraLimits<const N: usize> {
+    /// `dtau_max` clipped after the law (`limit_rate`).
+    Rate(SVector<f64, N>),
+    /// DITSMPC's constrained QP (`constrained = true`): both limits inside the optimization.
+    Qp(QpCell<N>, Option<SVector<f64, N>>),
 }
 
 fn vector_or<const N: usize>(v: &Option<Vec<f64>>, default: f64) -> SVector<f64, N> {
@@ -107,10 +115,17 @@ where
                 integral_scale: config.integral_scale(),
             },
             tau_max: vector_or(&c.tau_max, f64::INFINITY),
-            dtau_max: c.dtau_max.as_ref().map(|v| SVector::from_column_slice(v)),
-            constrained: match &config.law {
-                LawConfig::Ditsmpc(p) => p.constrained_stage(c).map(QpCell::new),
-                _ => None,
+            extra: {
+                let rate = c.dtau_max.as_ref().map(|v| SVector::from_column_slice(v));
+                let qp = match &config.law {
+                    LawConfig::Ditsmpc(p) => p.constrained_stage(c).map(QpCell::new),
+                    _ => None,
+                };
+                match (qp, rate) {
+                    (Some(q), r) => Some(Box::new(ExtraLimits::Qp(q, r))),
+                    (None, Some(r)) => Some(Box::new(ExtraLimits::Rate(r))),
+                    (None, None) => None,
+                }
             },
             uses_model: law.uses_model(),
             law,
@@ -193,17 +208,28 @@ where
 
     /// What the constrained QP did at the last step (`None` without `constrained = true`).
     pub fn constraint_report(&self) -> Option<QpReport> {
-        self.constrained.as_ref().map(|q| q.lock().report().clone())
+        self.constrained_stage().map(|q| q.lock().report().clone())
     }
 
     /// The constrained QP stage, for tests and benchmarks.
     pub fn constrained_stage(&self) -> Option<&QpCell<N>> {
-        self.constrained.as_ref()
+        match self.extra.as_deref() {
+            Some(ExtraLimits::Qp(q, _)) => Some(q),
+            _ => None,
+        }
+    }
+
+    /// The rate limit, if one is set.
+    fn dtau_max(&self) -> Option<&SVector<f64, N>> {
+        match self.extra.as_deref() {
+            Some(ExtraLimits::Rate(d)) | Some(ExtraLimits::Qp(_, Some(d))) => Some(d),
+            _ => None,
+        }
     }
 
     /// Clears the memory: back to the state right after construction.
     pub fn reset(&mut self) {
-        if let Some(q) = &self.constrained {
+        if let Some(q) = self.constrained_stage() {
             q.lock().forget();
         }
         self.memory.f_prev = vector_or(&self.config.shared.f_init, 0.0);
@@ -232,6 +258,20 @@ where
         r: &State<N>,
         r_next: &State<N>,
     ) -> Result<StepOutput<N>> {
+        // Two copies of the step: the default one without any test of the extra limits.
+        if self.extra.is_some() {
+            return self.step_inner::<true>(s, r, r_next);
+        }
+        self.step_inner::<false>(s, r, r_next)
+    }
+
+    #[inline(always)]
+    fn step_inner<const EXTRA: bool>(
+        &mut self,
+        s: &FullState<N, K>,
+        r: &State<N>,
+        r_next: &State<N>,
+    ) -> Result<StepOutput<N>> {
         if !all_finite(s) {
             return Err(Error::parameter(
                 "s",
@@ -247,7 +287,7 @@ where
             }
         }
         if !self.uses_model {
-            let next = self.advance(s, r, r_next, None)?;
+            let next = self.advance::<EXTRA>(s, r, r_next, None)?;
             return Ok(self.commit(next));
         }
         // A held model is borrowed, not copied: `advance` only reads `self`; the memory is
@@ -256,7 +296,7 @@ where
             .models
             .held(self.memory.model.as_ref(), self.memory.steps)
         {
-            Some(model) => self.advance(s, r, r_next, Some(model))?,
+            Some(model) => self.advance::<EXTRA>(s, r, r_next, Some(model))?,
             None => {
                 let held = self.models.make(
                     &self.plant,
@@ -265,7 +305,7 @@ where
                     r,
                     self.memory.last_tau.as_ref(),
                 )?;
-                let next = self.advance(s, r, r_next, Some(&held.model))?;
+                let next = self.advance::<EXTRA>(s, r, r_next, Some(&held.model))?;
                 if self.models.keeps() {
                     self.memory.model = Some(held);
                 }
@@ -285,7 +325,11 @@ where
         r_next: &State<N>,
         model: &PreparedModel<N, K>,
     ) -> Result<StepOutput<N>> {
-        let next = self.advance(s, r, r_next, Some(model))?;
+        let next = if self.extra.is_some() {
+            self.advance::<true>(s, r, r_next, Some(model))?
+        } else {
+            self.advance::<false>(s, r, r_next, Some(model))?
+        };
         Ok(self.commit(next))
     }
 
@@ -293,7 +337,7 @@ where
     /// memory's next values. Always inlined: returned through a call, the ~150-byte result
     /// costs more than the copy it avoids (measured, BENCHMARKS.md).
     #[inline(always)]
-    fn advance(
+    fn advance<const EXTRA: bool>(
         &self,
         s: &FullState<N, K>,
         r: &State<N>,
@@ -307,7 +351,7 @@ where
         let y = output.measure(s);
         let y_r = output.reference(&self.plant, r);
         let Some(model) = model else {
-            return self.advance_without_model(s, r, r_next, &(y - y_r));
+            return self.advance_without_model::<EXTRA>(s, r, r_next, &(y - y_r));
         };
         let estimate = mem.estimator.update(&Observation {
             s,
@@ -340,9 +384,16 @@ where
             cb_inv: &model.cb_inv,
         };
         let (raw, law) = self.law.torque(input, Some(model), &mem.law, &self.plant)?;
-        let tau = match &self.constrained {
-            None => self.limit(&raw, Some((&mut f, &mem.f_prev)), s)?,
-            Some(qp) => self.constrained_torque(qp, &raw, &input, &m.cb, (&mut f, &mem.f_prev))?,
+        let tau = match self.extra.as_deref().filter(|_| EXTRA) {
+            None => self.limit(&raw, Some((&mut f, &mem.f_prev)))?,
+            Some(extra) => self.limit_extra(
+                extra,
+                raw,
+                (&mut f, &mem.f_prev),
+                s,
+                model,
+                [rhs, h, estimate.innovation],
+            )?,
         };
         let predicted = m.predict(s, &tau);
         if !(f.iter().all(|v| v.is_finite()) && predicted.iter().all(|v| v.is_finite())) {
@@ -361,7 +412,7 @@ where
 
     /// The step of a law without a linear model (no surface, no estimate): `h` reports the
     /// output error, `F` and the estimator stay as they are.
-    fn advance_without_model(
+    fn advance_without_model<const EXTRA: bool>(
         &self,
         s: &FullState<N, K>,
         r: &State<N>,
@@ -380,7 +431,10 @@ where
             cb_inv: &zero_matrix,
         };
         let (raw, law) = self.law.torque(input, None, &mem.law, &self.plant)?;
-        let tau = self.limit(&raw, None, s)?;
+        let tau = match self.extra.as_deref().filter(|_| EXTRA) {
+            Some(ExtraLimits::Rate(d)) => self.limit_rate(&raw, None, s, d)?,
+            _ => self.limit(&raw, None)?,
+        };
         Ok(Next {
             out: StepOutput { tau, h: *e, e: *e },
             f: mem.f_prev,
@@ -396,16 +450,12 @@ where
         &self,
         raw: &SVector<f64, N>,
         integral: Option<(&mut SVector<f64, N>, &SVector<f64, N>)>,
-        s: &FullState<N, K>,
     ) -> Result<SVector<f64, N>> {
         if !raw.iter().all(|v| v.is_finite()) {
             return Err(Error::parameter(
                 "s",
                 "the control law produced a non-finite torque at this state",
             ));
-        }
-        if let Some(d) = &self.dtau_max {
-            return Ok(self.limit_rate(raw, integral, s, d));
         }
         let mut tau = *raw;
         let mut integral = integral;
@@ -436,7 +486,7 @@ where
         let mut n = 0;
         for i in 0..N {
             n += u32::from(on(tau[i].abs(), self.tau_max[i]));
-            if let Some(d) = &self.dtau_max {
+            if let Some(d) = self.dtau_max() {
                 n += u32::from(on((tau[i] - prev[i]).abs(), d[i]));
             }
         }
@@ -453,7 +503,13 @@ where
         mut integral: Option<(&mut SVector<f64, N>, &SVector<f64, N>)>,
         s: &FullState<N, K>,
         d: &SVector<f64, N>,
-    ) -> SVector<f64, N> {
+    ) -> Result<SVector<f64, N>> {
+        if !raw.iter().all(|v| v.is_finite()) {
+            return Err(Error::parameter(
+                "s",
+                "the control law produced a non-finite torque at this state",
+            ));
+        }
         let prev = self.previous_torque(s);
         let mut tau = *raw;
         for i in 0..N {
@@ -466,17 +522,43 @@ where
                 }
             }
         }
-        tau
+        Ok(tau)
+    }
+
+    /// The limits beyond clipping `tau_max` (out of line: the default path only tests that
+    /// there are none). `vectors` = `[rhs, h, G(t-1)]` of the step.
+    #[cold]
+    #[inline(never)]
+    fn limit_extra(
+        &self,
+        extra: &ExtraLimits<N>,
+        raw: SVector<f64, N>,
+        integral: (&mut SVector<f64, N>, &SVector<f64, N>),
+        s: &FullState<N, K>,
+        model: &PreparedModel<N, K>,
+        vectors: [SVector<f64, N>; 3],
+    ) -> Result<SVector<f64, N>> {
+        match extra {
+            ExtraLimits::Rate(d) => self.limit_rate(&raw, Some(integral), s, d),
+            ExtraLimits::Qp(qp, _) => {
+                let [rhs, h, innovation] = vectors;
+                let u_eq = model.cb_inv * rhs;
+                self.constrained_torque(qp, &raw, &u_eq, &h, &innovation, s, &model.output.cb, integral)
+            }
+        }
     }
 
     /// The constrained DITSMPC step (law/constrained.rs): the QP's first move; a joint whose
     /// first-move torque or rate bound is active keeps `F(t-1)` (anti-windup).
-    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
     fn constrained_torque(
         &self,
         qp: &QpCell<N>,
         raw: &SVector<f64, N>,
-        input: &LawInput<'_, N, K>,
+        u_eq: &SVector<f64, N>,
+        h: &SVector<f64, N>,
+        innovation: &SVector<f64, N>,
+        s: &FullState<N, K>,
         cb: &SMatrix<f64, N, N>,
         integral: (&mut SVector<f64, N>, &SVector<f64, N>),
     ) -> Result<SVector<f64, N>> {
@@ -486,11 +568,8 @@ where
                 "the control law produced a non-finite torque at this state",
             ));
         }
-        let u_eq = input.cb_inv * input.rhs;
-        let prev = self.previous_torque(input.s);
-        let (tau, freeze) =
-            qp.lock()
-                .solve(cb, &u_eq, raw, &input.h, &input.innovation, &prev)?;
+        let prev = self.previous_torque(s);
+        let (tau, freeze) = qp.lock().solve(cb, u_eq, raw, h, innovation, &prev)?;
         let (f, f_prev) = integral;
         for i in 0..N {
             if freeze[i] {

@@ -127,7 +127,10 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
                 2 * m
             ],
             active_set: ActiveSet::new(m, 2 * m),
-            report: QpReport::default(),
+            report: QpReport {
+                active: Vec::with_capacity(2 * m),
+                ..QpReport::default()
+            },
         }
     }
 
@@ -144,7 +147,10 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
     /// Forgets the solver's warm start and the report (`reset`).
     pub fn forget(&mut self) {
         self.active_set.forget();
-        self.report = QpReport::default();
+        self.report.active.clear();
+        self.report.iterations = 0;
+        self.report.status = "";
+        self.report.solved = false;
     }
 
     pub fn report(&self) -> &QpReport {
