@@ -154,7 +154,7 @@ impl ActiveSet {
             sum += v * v;
         }
         let d2 = spp - sum;
-        if !(d2 > 1e-13 * spp) {
+        if !d2.is_finite() || !spp.is_finite() || d2 <= 1e-13 * spp {
             return false;
         }
         self.chol[w * mc..w * mc + w].copy_from_slice(&self.tmp[..w]);
@@ -385,7 +385,7 @@ impl ActiveSet {
         let mut sorted = std::mem::take(&mut self.scratch);
         sorted.clear();
         sorted.extend_from_slice(&self.work);
-        sorted.sort_by(|a, b| a.0.cmp(&b.0));
+        sorted.sort_by_key(|a| a.0);
         self.clear(p.rows.len());
         let mut ok = true;
         for &e in &sorted {
@@ -393,9 +393,6 @@ impl ActiveSet {
         }
         self.scratch = sorted;
         if !ok {
-            if std::env::var_os("QP_DEBUG").is_some() {
-                eprintln!("canonical: a row became dependent");
-            }
             return Status::Fallback;
         }
         self.eqp(p);
@@ -410,14 +407,6 @@ impl ActiveSet {
         let signs = self.work.iter().zip(&self.lam).all(|(e, &l)| {
             p.rows[e.0].is_equality() || l >= lam_tol
         });
-        if std::env::var_os("QP_DEBUG").is_some() {
-            eprintln!(
-                "canonical: feasible {feasible} signs {signs} lam {:?} work {:?} worst violation {:e}",
-                &self.lam[..self.work.len()],
-                self.work,
-                p.rows.iter().map(|r| r.violation(z)).fold(0.0, f64::max)
-            );
-        }
         if feasible && signs {
             self.x[..m].copy_from_slice(&self.zw[..m]);
             Status::Optimal
