@@ -43,6 +43,7 @@ fn main() -> ditsmpc::Result<()> {
     let m = stage.variables();
     let mut times = Vec::with_capacity(calls);
     let mut iterations = Vec::with_capacity(calls);
+    let mut capped = 0usize;
     for k in 0..calls {
         let (inst, raw) = &instances[k % pool];
         let t0 = Instant::now();
@@ -51,6 +52,7 @@ fn main() -> ditsmpc::Result<()> {
         black_box(out);
         times.push(dt);
         iterations.push(stage.report().iterations);
+        capped += usize::from(stage.report().status == "iteration_cap");
     }
     // Setup (factor, gradient, rows, feasibility of the unconstrained moves): the calls without
     // iteration. Cost per iteration: per call with iterations, (time - setup p50) / iterations.
@@ -84,7 +86,7 @@ fn main() -> ditsmpc::Result<()> {
         sorted[sorted.len() - 1] * us
     );
     println!(
-        "  iterations: mean {mean_iter:.2}, max {max_iter}, cap {cap}; calls without iteration: {}",
+        "  iterations: mean {mean_iter:.2}, max {max_iter}, cap {cap}; calls without iteration: {}; calls cut by the cap (feasible, not optimal): {capped}",
         setup.len()
     );
     if !per_iter.is_empty() {

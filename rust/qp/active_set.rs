@@ -382,18 +382,22 @@ impl ActiveSet {
     /// the feasible iterate stays.
     fn canonical(&mut self, p: &Problem, lam_tol: f64) -> Status {
         let m = p.m;
-        let mut sorted = std::mem::take(&mut self.scratch);
-        sorted.clear();
-        sorted.extend_from_slice(&self.work);
-        sorted.sort_by_key(|a| a.0);
-        self.clear(p.rows.len());
-        let mut ok = true;
-        for &e in &sorted {
-            ok &= self.push(p, e);
-        }
-        self.scratch = sorted;
-        if !ok {
-            return Status::Fallback;
+        // A working set already in row order was factored in that order from scratch (a warm
+        // start kept unchanged): the factor is the canonical one, bit for bit.
+        if !self.work.is_sorted_by_key(|e| e.0) {
+            let mut sorted = std::mem::take(&mut self.scratch);
+            sorted.clear();
+            sorted.extend_from_slice(&self.work);
+            sorted.sort_by_key(|a| a.0);
+            self.clear(p.rows.len());
+            let mut ok = true;
+            for &e in &sorted {
+                ok &= self.push(p, e);
+            }
+            self.scratch = sorted;
+            if !ok {
+                return Status::Fallback;
+            }
         }
         self.eqp(p);
         for _ in 0..2 {
