@@ -28,6 +28,8 @@ pub struct Diagnostics {
     pub a: Vec<f64>,
     pub b: Vec<f64>,
     pub c: Vec<f64>,
+    /// Constrained DITSMPC: what the QP did at the last step (active rows, iterations).
+    pub constraints: Option<crate::control::law::QpReport>,
 }
 
 /// The Frobenius norm without overflow or underflow in the squares: the plain norm when it is
@@ -173,6 +175,7 @@ where
                 .map(|(name, m)| (name, row_major(&m), frobenius(&m)))
                 .collect(),
             observer_poles: AnyEstimator::<N, K>::poles(&self.config().shared),
+            constraints: self.constraint_report(),
         })
     }
 }

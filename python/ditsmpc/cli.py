@@ -1,5 +1,5 @@
 """Command line: ``python -m ditsmpc reproduce [--out DIR] [--preset paper|stable|both] [--seeds K] [--html]``
-``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial | observers [--seeds K]``."""
+``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial | observers | constraints [--seeds K]``."""
 
 from __future__ import annotations
 
@@ -36,8 +36,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     cal = sub.add_parser("calibrate", help="sweep the torque-noise sigma against Table 2's DITSMPC IAFV")
     cal.add_argument("--seeds", type=int, default=50)
     st = sub.add_parser("study", help="studies beyond the paper: 'serial' (every law on the PUMA 560 and the Panda), "
-                        "'observers' (every law x every disturbance estimator x seven disturbance classes)")
-    st.add_argument("name", choices=["serial", "observers"])
+                        "'observers' (every law x every disturbance estimator x seven disturbance classes), "
+                        "'constraints' (limits inside DITSMPC's QP against clipping, docs/CONSTRAINTS.md)")
+    st.add_argument("name", choices=["serial", "observers", "constraints"])
     st.add_argument("--estimate-seeds", type=int, default=20, help="observers: seeds replayed for the estimate's own error (default 20)")
     st.add_argument("--out", default="docs", help="output folder of the table, results and figures (default: docs)")
     st.add_argument("--seeds", type=int, default=1000)
@@ -54,6 +55,14 @@ def main(argv: Optional[List[str]] = None) -> int:
             obs = study_observers.main(args.out, args.seeds, args.estimate_seeds, progress=True, with_figures=not args.no_figures)
             print(study_observers.table(obs))
             print(f"wrote {args.out}/observers_table.md, observers_results.json in {time.perf_counter() - start:.1f} s")
+            return 0
+        if args.name == "constraints":
+            from ditsmpc import study_constraints
+
+            start = time.perf_counter()
+            result = study_constraints.main(args.out, args.seeds, progress=True)
+            print(study_constraints.table(result))
+            print(f"wrote {args.out}/constraints_table.md, constraints_results.json in {time.perf_counter() - start:.1f} s")
             return 0
         from ditsmpc import study_serial
 

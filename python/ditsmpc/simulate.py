@@ -43,6 +43,9 @@ class SimulationResult:
         The error ``q - q_r``, shape ``(n_steps, n)`` (rad).
     h : numpy.ndarray
         The sliding variable (eq. 10) of the controller's output, shape ``(n_steps, n)``.
+    active_constraints : numpy.ndarray
+        How many bounds (``tau_max``, ``dtau_max``, per joint) the applied torque lies on at
+        each step, shape ``(n_steps,)``.
     mse, iafv, max_abs_error, rms_torque, chattering : float
         The metrics (``ditsmpc.METRICS`` gives their units): MSE and IAFV as the paper
         defines them over the ``n_steps`` rows; ``max_abs_error`` after the settling time
@@ -88,6 +91,7 @@ class SimulationResult:
     scenario: str = ""
     seed: int = 0
     config: Dict[str, Any] = field(default_factory=dict)
+    active_constraints: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint32))
 
     @property
     def metrics(self) -> Dict[str, float]:
@@ -134,6 +138,7 @@ class SimulationResult:
         np.savez(
             path,
             t=self.t, q=self.q, dq=self.dq, tau=self.tau, d=self.d, e=self.e, h=self.h,
+            active_constraints=self.active_constraints,
             success=np.asarray(self.success), message=np.asarray(self.message),
             failed_step=np.asarray(-1 if self.failed_step is None else self.failed_step),
             method=np.asarray(self.method), scenario=np.asarray(self.scenario), seed=np.asarray(self.seed),
@@ -169,8 +174,9 @@ class SimulationResult:
             metrics = {k: float(z[k]) for k in _core.METRICS}
             failed = int(z["failed_step"])
             config = json.loads(str(z["config"])) if "config" in z.files else {}
+            active = z["active_constraints"] if "active_constraints" in z.files else np.zeros(0, dtype=np.uint32)
             return cls(
-                **arrays, **metrics, success=bool(z["success"]), message=str(z["message"]),
+                **arrays, **metrics, active_constraints=active, success=bool(z["success"]), message=str(z["message"]),
                 failed_step=None if failed < 0 else failed, method=str(z["method"]),
                 scenario=str(z["scenario"]), seed=int(z["seed"]), config=config,
             )
@@ -179,7 +185,9 @@ class SimulationResult:
         """Equal arrays (bit for bit, NaN equal to NaN), metrics, labels and configuration."""
         if not isinstance(other, SimulationResult):
             return NotImplemented
-        same_arrays = all(np.array_equal(getattr(self, k), getattr(other, k)) for k in _ARRAYS)
+        same_arrays = all(
+            np.array_equal(getattr(self, k), getattr(other, k)) for k in (*_ARRAYS, "active_constraints")
+        )
         same_metrics = all(
             (a == b) or (a != a and b != b) for a, b in ((getattr(self, k), getattr(other, k)) for k in _core.METRICS)
         )
@@ -264,5 +272,5 @@ def result_from_core(raw: Dict[str, Any], m: Dict[str, Any], controller: _core.C
         t=raw["t"], q=raw["q"], dq=raw["dq"], tau=raw["tau"], d=raw["d"], e=raw["e"], h=raw["h"],
         **{k: m[k] for k in _core.METRICS}, success=raw["success"], message=raw["message"],
         failed_step=raw["failed_step"], method=controller.method, scenario=scenario.name,
-        seed=seed, config=controller.config,
+        seed=seed, config=controller.config, active_constraints=raw["active_constraints"],
     )

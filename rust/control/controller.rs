@@ -7,7 +7,8 @@ use nalgebra::{SMatrix, SVector};
 
 use super::config::{ControllerConfig, DInit, ModelMode};
 use super::estimator::{AnyEstimator, Estimate, Observation};
-use super::law::{AnyLaw, LawInput, LawState};
+use super::law::constrained::{QpCell, QpReport};
+use super::law::{AnyLaw, LawConfig, LawInput, LawState};
 use super::model_source::{HeldModel, ModelSource};
 use super::surface::SurfaceParams;
 use crate::error::{check_finite, check_len, Error, Result};
@@ -66,7 +67,19 @@ pub struct Controller<P, const N: usize, const K: usize = 2> {
     tau_max: SVector<f64, N>,
     /// `d_init = "model"`: the first step gives the estimator `C s - C A s - C B G(q)`.
     model_init: bool,
+    /// The rate limit or DITSMPC's constrained QP, when either is asked for; `None` (one
+    /// pointer test per step) keeps the default path as it was.
+    extra: Option<Box<ExtraLimits<N>>>,
     memory: Memory<N, K>,
+}
+
+/// Limits beyond `tau_max` clipping.
+#[derive(Debug, Clone, PartialEq)]
+enum ExtraLimits<const N: usize> {
+    /// `dtau_max` clipped after the law (`limit_rate`).
+    Rate(SVector<f64, N>),
+    /// DITSMPC's constrained QP (`constrained = true`): both limits inside the optimization.
+    Qp(QpCell<N>, Option<SVector<f64, N>>),
 }
 
 fn vector_or<const N: usize>(v: &Option<Vec<f64>>, default: f64) -> SVector<f64, N> {
@@ -105,6 +118,18 @@ where
             },
             tau_max: vector_or(&c.tau_max, f64::INFINITY),
             model_init: matches!(c.d_init, Some(DInit::Model)),
+            extra: {
+                let rate = c.dtau_max.as_ref().map(|v| SVector::from_column_slice(v));
+                let qp = match &config.law {
+                    LawConfig::Ditsmpc(p) => p.constrained_stage(c).map(QpCell::new),
+                    _ => None,
+                };
+                match (qp, rate) {
+                    (Some(q), r) => Some(Box::new(ExtraLimits::Qp(q, r))),
+                    (None, Some(r)) => Some(Box::new(ExtraLimits::Rate(r))),
+                    (None, None) => None,
+                }
+            },
             uses_model: law.uses_model(),
             law,
             models,
@@ -184,8 +209,32 @@ where
         self.memory = memory;
     }
 
+    /// What the constrained QP did at the last step (`None` without `constrained = true`).
+    pub fn constraint_report(&self) -> Option<QpReport> {
+        self.constrained_stage().map(|q| q.lock().report().clone())
+    }
+
+    /// The constrained QP stage, for tests and benchmarks.
+    pub fn constrained_stage(&self) -> Option<&QpCell<N>> {
+        match self.extra.as_deref() {
+            Some(ExtraLimits::Qp(q, _)) => Some(q),
+            _ => None,
+        }
+    }
+
+    /// The rate limit, if one is set.
+    fn dtau_max(&self) -> Option<&SVector<f64, N>> {
+        match self.extra.as_deref() {
+            Some(ExtraLimits::Rate(d)) | Some(ExtraLimits::Qp(_, Some(d))) => Some(d),
+            _ => None,
+        }
+    }
+
     /// Clears the memory: back to the state right after construction.
     pub fn reset(&mut self) {
+        if let Some(q) = self.constrained_stage() {
+            q.lock().forget();
+        }
         self.memory.f_prev = vector_or(&self.config.shared.f_init, 0.0);
         self.memory.estimator.reset(&self.config.shared);
         self.memory.law = self.law.initial_state();
@@ -212,6 +261,20 @@ where
         r: &State<N>,
         r_next: &State<N>,
     ) -> Result<StepOutput<N>> {
+        // Two copies of the step: the default one without any test of the extra limits.
+        if self.extra.is_some() {
+            return self.step_inner::<true>(s, r, r_next);
+        }
+        self.step_inner::<false>(s, r, r_next)
+    }
+
+    #[inline(always)]
+    fn step_inner<const EXTRA: bool>(
+        &mut self,
+        s: &FullState<N, K>,
+        r: &State<N>,
+        r_next: &State<N>,
+    ) -> Result<StepOutput<N>> {
         if !all_finite(s) {
             return Err(Error::parameter(
                 "s",
@@ -227,7 +290,7 @@ where
             }
         }
         if !self.uses_model {
-            let next = self.advance(s, r, r_next, None)?;
+            let next = self.advance::<EXTRA>(s, r, r_next, None)?;
             return Ok(self.commit(next));
         }
         // A held model is borrowed, not copied: `advance` only reads `self`; the memory is
@@ -236,7 +299,7 @@ where
             .models
             .held(self.memory.model.as_ref(), self.memory.steps)
         {
-            Some(model) => self.advance(s, r, r_next, Some(model))?,
+            Some(model) => self.advance::<EXTRA>(s, r, r_next, Some(model))?,
             None => {
                 let held = self.models.make(
                     &self.plant,
@@ -245,7 +308,7 @@ where
                     r,
                     self.memory.last_tau.as_ref(),
                 )?;
-                let next = self.advance(s, r, r_next, Some(&held.model))?;
+                let next = self.advance::<EXTRA>(s, r, r_next, Some(&held.model))?;
                 if self.models.keeps() {
                     self.memory.model = Some(held);
                 }
@@ -265,7 +328,11 @@ where
         r_next: &State<N>,
         model: &PreparedModel<N, K>,
     ) -> Result<StepOutput<N>> {
-        let next = self.advance(s, r, r_next, Some(model))?;
+        let next = if self.extra.is_some() {
+            self.advance::<true>(s, r, r_next, Some(model))?
+        } else {
+            self.advance::<false>(s, r, r_next, Some(model))?
+        };
         Ok(self.commit(next))
     }
 
@@ -273,7 +340,7 @@ where
     /// memory's next values. Always inlined: returned through a call, the ~150-byte result
     /// costs more than the copy it avoids (measured, BENCHMARKS.md).
     #[inline(always)]
-    fn advance(
+    fn advance<const EXTRA: bool>(
         &self,
         s: &FullState<N, K>,
         r: &State<N>,
@@ -287,7 +354,7 @@ where
         let y = output.measure(s);
         let y_r = output.reference(&self.plant, r);
         let Some(model) = model else {
-            return self.advance_without_model(s, r, r_next, &(y - y_r));
+            return self.advance_without_model::<EXTRA>(s, r, r_next, &(y - y_r));
         };
         // `d_init = "model"`: at the first step only, a copy of the estimator starts from
         // `C s - C A s - C B G(q)` (config.rs, `DInit::Model`).
@@ -330,7 +397,17 @@ where
             cb_inv: &model.cb_inv,
         };
         let (raw, law) = self.law.torque(input, Some(model), &mem.law, &self.plant)?;
-        let tau = self.limit(&raw, Some((&mut f, &mem.f_prev)))?;
+        let tau = match self.extra.as_deref().filter(|_| EXTRA) {
+            None => self.limit(&raw, Some((&mut f, &mem.f_prev)))?,
+            Some(extra) => self.limit_extra(
+                extra,
+                raw,
+                (&mut f, &mem.f_prev),
+                s,
+                model,
+                [rhs, h, estimate.innovation],
+            )?,
+        };
         let predicted = m.predict(s, &tau);
         if !(f.iter().all(|v| v.is_finite()) && predicted.iter().all(|v| v.is_finite())) {
             return Err(Error::parameter(
@@ -348,7 +425,7 @@ where
 
     /// The step of a law without a linear model (no surface, no estimate): `h` reports the
     /// output error, `F` and the estimator stay as they are.
-    fn advance_without_model(
+    fn advance_without_model<const EXTRA: bool>(
         &self,
         s: &FullState<N, K>,
         r: &State<N>,
@@ -367,7 +444,10 @@ where
             cb_inv: &zero_matrix,
         };
         let (raw, law) = self.law.torque(input, None, &mem.law, &self.plant)?;
-        let tau = self.limit(&raw, None)?;
+        let tau = match self.extra.as_deref().filter(|_| EXTRA) {
+            Some(ExtraLimits::Rate(d)) => self.limit_rate(&raw, None, s, d)?,
+            _ => self.limit(&raw, None)?,
+        };
         Ok(Next {
             out: StepOutput { tau, h: *e, e: *e },
             f: mem.f_prev,
@@ -398,6 +478,115 @@ where
                 if let Some((f, f_prev)) = integral.as_mut() {
                     f[i] = f_prev[i];
                 }
+            }
+        }
+        Ok(tau)
+    }
+
+    /// The torque applied at the previous step; before the first step (for the first rate
+    /// limit) the gravity (equilibrium) torque at the measured position `s`.
+    pub fn previous_torque(&self, s: &FullState<N, K>) -> SVector<f64, N> {
+        match &self.memory.last_tau {
+            Some(t) => *t,
+            None => self.plant.equilibrium(&self.plant.link(s).q).1,
+        }
+    }
+
+    /// How many bounds the torque `tau` lies on (`|tau_i| >= tau_max_i` and
+    /// `|tau_i - prev_i| >= dtau_max_i`, both within 1e-12 relative), `prev` the previous torque.
+    pub fn active_bounds(&self, tau: &SVector<f64, N>, prev: &SVector<f64, N>) -> u32 {
+        let on = |v: f64, bound: f64| bound.is_finite() && v >= bound - 1e-12 * bound.max(1.0);
+        let mut n = 0;
+        for i in 0..N {
+            n += u32::from(on(tau[i].abs(), self.tau_max[i]));
+            if let Some(d) = self.dtau_max() {
+                n += u32::from(on((tau[i] - prev[i]).abs(), d[i]));
+            }
+        }
+        n
+    }
+
+    /// Rate clipping after the law: `tau` into `[tau(t-1) - dtau_max, tau(t-1) + dtau_max]`,
+    /// then into `[-tau_max, tau_max]` (the torque bound wins); a joint changed by either keeps
+    /// `F(t-1)` (anti-windup, as for `tau_max`).
+    #[inline(never)]
+    fn limit_rate(
+        &self,
+        raw: &SVector<f64, N>,
+        mut integral: Option<(&mut SVector<f64, N>, &SVector<f64, N>)>,
+        s: &FullState<N, K>,
+        d: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>> {
+        if !raw.iter().all(|v| v.is_finite()) {
+            return Err(Error::parameter(
+                "s",
+                "the control law produced a non-finite torque at this state",
+            ));
+        }
+        let prev = self.previous_torque(s);
+        let mut tau = *raw;
+        for i in 0..N {
+            tau[i] = raw[i]
+                .clamp(prev[i] - d[i], prev[i] + d[i])
+                .clamp(-self.tau_max[i], self.tau_max[i]);
+            if tau[i] != raw[i] {
+                if let Some((f, f_prev)) = integral.as_mut() {
+                    f[i] = f_prev[i];
+                }
+            }
+        }
+        Ok(tau)
+    }
+
+    /// The limits beyond clipping `tau_max` (out of line: the default path only tests that
+    /// there are none). `vectors` = `[rhs, h, G(t-1)]` of the step.
+    #[cold]
+    #[inline(never)]
+    fn limit_extra(
+        &self,
+        extra: &ExtraLimits<N>,
+        raw: SVector<f64, N>,
+        integral: (&mut SVector<f64, N>, &SVector<f64, N>),
+        s: &FullState<N, K>,
+        model: &PreparedModel<N, K>,
+        vectors: [SVector<f64, N>; 3],
+    ) -> Result<SVector<f64, N>> {
+        match extra {
+            ExtraLimits::Rate(d) => self.limit_rate(&raw, Some(integral), s, d),
+            ExtraLimits::Qp(qp, _) => {
+                let [rhs, h, innovation] = vectors;
+                let u_eq = model.cb_inv * rhs;
+                self.constrained_torque(qp, &raw, &u_eq, &h, &innovation, s, &model.output.cb, integral)
+            }
+        }
+    }
+
+    /// The constrained DITSMPC step (law/constrained.rs): the QP's first move; a joint whose
+    /// first-move torque or rate bound is active keeps `F(t-1)` (anti-windup).
+    #[allow(clippy::too_many_arguments)]
+    fn constrained_torque(
+        &self,
+        qp: &QpCell<N>,
+        raw: &SVector<f64, N>,
+        u_eq: &SVector<f64, N>,
+        h: &SVector<f64, N>,
+        innovation: &SVector<f64, N>,
+        s: &FullState<N, K>,
+        cb: &SMatrix<f64, N, N>,
+        integral: (&mut SVector<f64, N>, &SVector<f64, N>),
+    ) -> Result<SVector<f64, N>> {
+        if !raw.iter().all(|v| v.is_finite()) {
+            return Err(Error::parameter(
+                "s",
+                "the control law produced a non-finite torque at this state",
+            ));
+        }
+        let prev = self.previous_torque(s);
+        let (tau, freeze) = qp.lock().solve(cb, u_eq, raw, h, innovation, &prev)?;
+        let (f, f_prev) = integral;
+        for i in 0..N {
+            if freeze[i] {
+                f[i] = f_prev[i];
             }
         }
         Ok(tau)
