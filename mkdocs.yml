@@ -111,6 +111,8 @@ nav:
       - Multi-DOF study, full table: multi_dof_table.md
       - Disturbance observers: OBSERVERS.md
       - Disturbance observers, full table: observers_table.md
+      - Constrained DITSMPC: CONSTRAINTS.md
+      - Constrained DITSMPC, full table: constraints_table.md
       - The study store: STORE.md
       - Embedding (C, C++): EMBEDDING.md
       - Benchmarks: BENCHMARKS.md

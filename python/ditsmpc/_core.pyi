@@ -65,7 +65,7 @@ Examples
 >>> list(ditsmpc.METHODS)
 ['ditsmc', 'aditsmc', 'ditsmpc', 'ctc']
 >>> ditsmpc.METHODS["ctc"]
-('Ts', 'tau_max', 'kd', 'kp')
+('Ts', 'tau_max', 'dtau_max', 'kd', 'kp')
 """
 METRICS: Dict[str, str]
 """The metrics of a run, name -> unit, in the core's order (``mse`` and ``iafv`` as the paper
@@ -628,6 +628,10 @@ class Controller:
         Default ``1.0``. Factor on each increment of ``F`` (eq. 11) (s); the stable preset uses ``Ts`` (P2).
     tau_max : array of shape (n_joints,)
         Default ``None``. Torque limit per joint (N m) with anti-windup; None: no limit.
+    dtau_max : array of shape (n_joints,)
+        Default ``None``. Torque-rate limit per joint (N m per step), ``tau(-1)`` the gravity
+        torque at the first measured position; without ``constrained`` the rate is clipped after
+        the law (then ``tau_max``) with ``F`` frozen on clipped joints.
     d_init : array of shape (n_joints,) or "model"
         Default ``None``. The disturbance estimate ``C D(-1)`` before the first measurement
         (rad); None: zero (the paper's choice); ``"model"``: the estimate that makes the first
@@ -655,8 +659,16 @@ class Controller:
         Default ``None``. ``C`` of the output ``y = C s``; None: the link position with the lead ``kappa``.
     N : int
         Default ``10``. DITSMPC's prediction horizon (steps, eq. 66).
+    Nc : int
+        Default ``None``. DITSMPC's control horizon (move blocking, ``1 <= Nc <= N``); None: ``N``.
     Y : float
         Default ``4500.0``. DITSMPC's input weight (eq. 67).
+    constrained : bool
+        Default ``False``. DITSMPC with ``tau_max`` and ``dtau_max`` inside its predictive QP
+        (docs/CONSTRAINTS.md) instead of clipping after the law.
+    solver : str
+        Default ``"active_set"``. The constrained QP's solver: ``"active_set"`` (shipped,
+        allocation-free) or ``"clarabel"`` (the reference); needs ``constrained=True``.
     beta : float
         Default ``0.04``. DITSMC's switching gain (rad, eq. 17).
     switching : str
