@@ -93,6 +93,8 @@ nav:
       - A robustness study: tutorials/robustness.md
       - A controller in your own loop: tutorials/own_loop.md
       - Your own robot from a URDF: tutorials/urdf.md
+      - Disturbance observers: tutorials/observers.md
+      - Torque limits inside the QP: tutorials/constraints.md
       - Embedding in C: tutorials/embedding_c.md
   - API reference:
       - api/index.md

@@ -37,7 +37,7 @@ ROOT_PAGES = {
 }
 
 #: The tutorials, in the order they run (the C one last: it needs the C library).
-TUTORIALS = ("quickstart", "reproduce", "robustness", "own_loop", "urdf", "embedding_c")
+TUTORIALS = ("quickstart", "reproduce", "robustness", "own_loop", "urdf", "observers", "constraints", "embedding_c")
 
 #: Pages whose tables are wide (10 columns and more): shown without the table of contents
 #: beside them, so that the tables fit a 1280-pixel screen (the Markdown files stay plain, with

@@ -75,11 +75,14 @@ def test_results_differ_when_a_bit_differs():
     assert other != res
 
 
-control = pytest.importorskip("control")
+@pytest.fixture
+def control():
+    """python-control (an optional dependency): only the tests that use it skip without it."""
+    return pytest.importorskip("control")
 
 
 @pytest.mark.parametrize("plant, q", [(Arm2(), [0.3, -0.2]), (Pendulums(3), [0.1, 0.2, 0.3]), (robots.puma560(), [0.1] * 6)])
-def test_plant_to_control_is_the_zoh_of_the_linearization(plant, q):
+def test_plant_to_control_is_the_zoh_of_the_linearization(plant, q, control):
     s, tau = plant.equilibrium(q)
     s = s + 0.01 * np.arange(1, plant.n_states + 1)  # off the equilibrium, with velocities
     Ts = 0.01
@@ -99,7 +102,7 @@ def test_plant_to_control_is_the_zoh_of_the_linearization(plant, q):
 
 
 @pytest.mark.parametrize("method", ["ditsmc", "aditsmc", "ditsmpc"])
-def test_controller_to_control_is_the_model_the_law_uses(method):
+def test_controller_to_control_is_the_model_the_law_uses(method, control):
     arm = Arm2()
     q = np.array([0.4, 0.9])
     ctrl = Controller.stable(method, Ts=0.005)
@@ -117,7 +120,7 @@ def test_controller_to_control_is_the_model_the_law_uses(method):
     np.testing.assert_allclose(ctrl.to_control().A, control.c2d(control.ss(*arm.linearize([0.0, 0.0]), np.eye(4), np.zeros((4, 2))), 0.005).A, rtol=1e-12, atol=1e-13)
 
 
-def test_controller_to_control_of_a_users_model_and_errors():
+def test_controller_to_control_of_a_users_model_and_errors(control):
     arm = Arm2()
     A, B = arm.discretize(*arm.equilibrium([0.0, 1.0]), 0.01)
     ctrl = Controller.from_model(A, B, "ditsmpc", kappa=0.02)
