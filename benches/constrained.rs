@@ -35,8 +35,11 @@ fn fast() -> Scenario {
         offset: vec![],
         terms: vec![term(0.0), term(std::f64::consts::FRAC_PI_2)],
     };
-    Scenario::with_reference(&reference, r#""duration": 20.0, "torque_noise_sigma": 0.025"#)
-        .expect("scenario")
+    Scenario::with_reference(
+        &reference,
+        r#""duration": 20.0, "torque_noise_sigma": 0.025"#,
+    )
+    .expect("scenario")
 }
 
 fn controller(constrained: bool, solver: QpSolver) -> Controller<Arm2, 2> {
@@ -69,7 +72,11 @@ fn recorded() -> Vec<(FullState<2, 2>, State<2>, State<2>)> {
                 Vector2::new(t.q[2 * k], t.q[2 * k + 1]),
                 Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]),
             );
-            (s.full(), sc.reference_at::<2>(k), sc.reference_at::<2>(k + 1))
+            (
+                s.full(),
+                sc.reference_at::<2>(k),
+                sc.reference_at::<2>(k + 1),
+            )
         })
         .collect()
 }

@@ -23,7 +23,10 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 
 fn main() -> ditsmpc::Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    let calls: usize = args.get(1).and_then(|v| v.parse().ok()).unwrap_or(1_000_000);
+    let calls: usize = args
+        .get(1)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1_000_000);
     let clarabel_calls: usize = args
         .get(2)
         .and_then(|v| v.parse().ok())
@@ -63,7 +66,11 @@ fn main() -> ditsmpc::Result<()> {
         .map(|(t, _)| *t)
         .collect();
     setup.sort_by(f64::total_cmp);
-    let setup_p50 = if setup.is_empty() { 0.0 } else { quantile(&setup, 0.5) };
+    let setup_p50 = if setup.is_empty() {
+        0.0
+    } else {
+        quantile(&setup, 0.5)
+    };
     let mut per_iter: Vec<f64> = times
         .iter()
         .zip(&iterations)
@@ -90,7 +97,11 @@ fn main() -> ditsmpc::Result<()> {
         setup.len()
     );
     if !per_iter.is_empty() {
-        let setup_p999 = if setup.is_empty() { 0.0 } else { quantile(&setup, 0.999) };
+        let setup_p999 = if setup.is_empty() {
+            0.0
+        } else {
+            quantile(&setup, 0.999)
+        };
         let it_p50 = quantile(&per_iter, 0.5);
         let it_p999 = quantile(&per_iter, 0.999);
         println!(

@@ -179,10 +179,16 @@ fn constrained_ditsmpc_step_does_not_allocate() {
         let (n, ()) = allocations(|| {
             for (s, r, rn) in &data {
                 ctrl.step(s, r, rn).expect("step");
-                active += usize::from(ctrl.constrained_stage().is_some_and(|q| q.lock().report().status == "optimal"));
+                active += usize::from(
+                    ctrl.constrained_stage()
+                        .is_some_and(|q| q.lock().report().status == "optimal"),
+                );
             }
         });
-        assert_eq!(n, 0, "model {model:?}: {n} allocations in 500 constrained steps");
+        assert_eq!(
+            n, 0,
+            "model {model:?}: {n} allocations in 500 constrained steps"
+        );
         assert!(active > 0, "model {model:?}: no step had an active bound");
     }
 }

@@ -45,7 +45,6 @@ __all__ = [
     "simulate",
     "validate_scenario",
     "check_batch_work",
-    "constrained_qp",
     "MAX_WORK",
     "MAX_BATCH_WORK",
     "STRUCTURED_ZOH_RANGE",
@@ -1259,7 +1258,6 @@ class SerialArm(Plant):
         >>> bool(np.allclose(arm.aba(q, [0.0, 0.0], arm.gravity(q)), 0.0, atol=1e-12))
         True
         """
-def constrained_qp(cb: _ArrayLike, u_eq: _ArrayLike, h: _ArrayLike, innovation: _ArrayLike, tau_prev: _ArrayLike, tau_max: _ArrayLike, dtau_max: _ArrayLike, N: int, Nc: int, lambda1: float, Y: float, solver: str = "active_set") -> Dict[str, Any]:
+def _constrained_qp(cb: _ArrayLike, u_eq: _ArrayLike, h: _ArrayLike, innovation: _ArrayLike, tau_prev: _ArrayLike, tau_max: _ArrayLike, dtau_max: _ArrayLike, N: int, Nc: int, lambda1: float, Y: float, solver: str = "active_set") -> Dict[str, Any]:
     """One constrained DITSMPC QP (docs/CONSTRAINTS.md) for 2 joints, outside a controller:
-    a test and study helper (``_constrained_qp`` is the same function)."""
-def _constrained_qp(cb: _ArrayLike, u_eq: _ArrayLike, h: _ArrayLike, innovation: _ArrayLike, tau_prev: _ArrayLike, tau_max: _ArrayLike, dtau_max: _ArrayLike, N: int, Nc: int, lambda1: float, Y: float, solver: str = "active_set") -> Dict[str, Any]: ...
+    the test and study helper (tests/test_constraints.py compares it with DAQP)."""

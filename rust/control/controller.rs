@@ -556,7 +556,16 @@ where
             ExtraLimits::Qp(qp, _) => {
                 let [rhs, h, innovation] = vectors;
                 let u_eq = model.cb_inv * rhs;
-                self.constrained_torque(qp, &raw, &u_eq, &h, &innovation, s, &model.output.cb, integral)
+                self.constrained_torque(
+                    qp,
+                    &raw,
+                    &u_eq,
+                    &h,
+                    &innovation,
+                    s,
+                    &model.output.cb,
+                    integral,
+                )
             }
         }
     }

@@ -448,7 +448,10 @@ impl PyController {
             )?;
             out.set_item("active", rep.active)?;
             out.set_item("solver_iterations", rep.iterations)?;
-            out.set_item("solver_status", if rep.solved { rep.status } else { "not_run" })?;
+            out.set_item(
+                "solver_status",
+                if rep.solved { rep.status } else { "not_run" },
+            )?;
         }
         Ok(out)
     }

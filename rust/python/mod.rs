@@ -34,7 +34,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("_plant_from_json", m.getattr("plant_from_json")?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(qp::constrained_qp, m)?)?;
-    m.add("_constrained_qp", m.getattr("constrained_qp")?)?;
     m.add_function(wrap_pyfunction!(batch::monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::metrics, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;

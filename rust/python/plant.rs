@@ -271,7 +271,10 @@ impl PyPlant {
         tau: &Bound<'py, PyAny>,
         Ts: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let build = slf.py().import("ditsmpc.interop")?.getattr("plant_to_control")?;
+        let build = slf
+            .py()
+            .import("ditsmpc.interop")?
+            .getattr("plant_to_control")?;
         build.call1((slf, s, tau, Ts))
     }
 

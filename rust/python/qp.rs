@@ -15,7 +15,7 @@ use crate::qp::random::Instance;
 /// `tau_prev`, the limits (inf allowed), `N`, `Nc`, `lambda1`, `Y`. Returns the applied torque,
 /// all moves, the active rows `(kind, k, joint, side)`, iterations and status.
 #[pyfunction]
-#[pyo3(signature = (cb, u_eq, h, innovation, tau_prev, tau_max, dtau_max, N, Nc, lambda1, Y, solver="active_set"))]
+#[pyo3(name = "_constrained_qp", signature = (cb, u_eq, h, innovation, tau_prev, tau_max, dtau_max, N, Nc, lambda1, Y, solver="active_set"))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 pub fn constrained_qp<'py>(
     py: Python<'py>,
@@ -43,14 +43,22 @@ pub fn constrained_qp<'py>(
     let solver = match solver {
         "active_set" => QpSolver::ActiveSet,
         "clarabel" => QpSolver::Clarabel,
-        _ => return Err(to_py(Error::parameter("solver", "expected \"active_set\" or \"clarabel\""))),
+        _ => {
+            return Err(to_py(Error::parameter(
+                "solver",
+                "expected \"active_set\" or \"clarabel\"",
+            )))
+        }
     };
     let (tm, dm) = (v2("tau_max", tau_max)?, v2("dtau_max", dtau_max)?);
     if tm.iter().chain(dm.iter()).any(|v| v.is_nan() || *v < 0.0) {
         return Err(to_py(Error::parameter("tau_max", "limits must be >= 0")));
     }
     if !(lambda1 > 0.0 && lambda1.is_finite() && Y >= 0.0 && Y.is_finite()) {
-        return Err(to_py(Error::parameter("Y", "lambda1 > 0 and Y >= 0, finite")));
+        return Err(to_py(Error::parameter(
+            "Y",
+            "lambda1 > 0 and Y >= 0, finite",
+        )));
     }
     let inst = Instance {
         nh: N,

@@ -344,7 +344,9 @@ impl ActiveSet {
                 for t in 0..m {
                     self.x[t] += alpha * self.d[t];
                 }
-                self.skip[..p.rows.len()].iter_mut().for_each(|b| *b = false);
+                self.skip[..p.rows.len()]
+                    .iter_mut()
+                    .for_each(|b| *b = false);
                 continue;
             }
             self.x[..m].copy_from_slice(&self.zw[..m]);
@@ -362,7 +364,9 @@ impl ActiveSet {
             match worst {
                 Some(k) => {
                     self.remove(p, k);
-                    self.skip[..p.rows.len()].iter_mut().for_each(|b| *b = false);
+                    self.skip[..p.rows.len()]
+                        .iter_mut()
+                        .for_each(|b| *b = false);
                 }
                 None => {
                     status = Status::Optimal;
@@ -408,9 +412,11 @@ impl ActiveSet {
             .rows
             .iter()
             .all(|r| r.violation(z) <= 1e-12 * (1.0 + r.dot(z).abs()));
-        let signs = self.work.iter().zip(&self.lam).all(|(e, &l)| {
-            p.rows[e.0].is_equality() || l >= lam_tol
-        });
+        let signs = self
+            .work
+            .iter()
+            .zip(&self.lam)
+            .all(|(e, &l)| p.rows[e.0].is_equality() || l >= lam_tol);
         if feasible && signs {
             self.x[..m].copy_from_slice(&self.zw[..m]);
             Status::Optimal

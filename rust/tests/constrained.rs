@@ -4,8 +4,8 @@
 //! degenerate cases.
 
 use nalgebra::{DMatrix, DVector, SVector};
-use rand_chacha::ChaCha8Rng;
 use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 
 use crate::control::law::constrained::QpSolver;
@@ -59,14 +59,34 @@ fn rows<const N: usize>(inst: &Instance<N>) -> Vec<Row> {
             let (t, d, ue) = (inst.tau_max[i], inst.dtau_max[i], inst.u_eq[i]);
             let tp = inst.tau_prev[i].clamp(-t, t);
             let j = k * N + i;
-            out.push(Row { i: j, j: NONE, lo: -t - ue, hi: t - ue });
+            out.push(Row {
+                i: j,
+                j: NONE,
+                lo: -t - ue,
+                hi: t - ue,
+            });
             out.push(if t == 0.0 && d == 0.0 {
                 let prev = if k == 0 { NONE } else { j - N };
-                Row { i: j, j: prev, lo: f64::NEG_INFINITY, hi: f64::INFINITY }
+                Row {
+                    i: j,
+                    j: prev,
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                }
             } else if k == 0 {
-                Row { i: j, j: NONE, lo: tp - d - ue, hi: tp + d - ue }
+                Row {
+                    i: j,
+                    j: NONE,
+                    lo: tp - d - ue,
+                    hi: tp + d - ue,
+                }
             } else {
-                Row { i: j, j: j - N, lo: -d, hi: d }
+                Row {
+                    i: j,
+                    j: j - N,
+                    lo: -d,
+                    hi: d,
+                }
             });
         }
     }
@@ -93,7 +113,10 @@ fn check<const N: usize>(inst: &Instance<N>, worst: &mut Worst, label: &str) {
     let (tau, _) = inst.solve(&mut stage, &raw).unwrap();
     let m = N * inst.nc;
     let status = stage.report().status;
-    assert!(status == "optimal" || status == "unconstrained", "{label}: status {status}");
+    assert!(
+        status == "optimal" || status == "unconstrained",
+        "{label}: status {status}"
+    );
     let x: Vec<f64> = if status == "unconstrained" {
         stage.last_unconstrained().to_vec()
     } else {
@@ -105,11 +128,17 @@ fn check<const N: usize>(inst: &Instance<N>, worst: &mut Worst, label: &str) {
     let (h2, g2, r2) = stage.last_problem();
     let hs = amax(hess.as_slice());
     for (a, b) in hess.iter().zip(h2) {
-        assert!((a - b).abs() <= 1e-13 * hs, "{label}: H differs: {a} vs {b}");
+        assert!(
+            (a - b).abs() <= 1e-13 * hs,
+            "{label}: H differs: {a} vs {b}"
+        );
     }
     let gs = amax(g.as_slice());
     for (a, b) in g.iter().zip(g2) {
-        assert!((a - b).abs() <= 1e-13 * gs, "{label}: g differs: {a} vs {b}");
+        assert!(
+            (a - b).abs() <= 1e-13 * gs,
+            "{label}: g differs: {a} vs {b}"
+        );
     }
     assert_eq!(rows.as_slice(), r2, "{label}: rows differ");
     // The problem's scale: torques and moves.
@@ -140,10 +169,16 @@ fn check<const N: usize>(inst: &Instance<N>, worst: &mut Worst, label: &str) {
         for (&(r, side), &l) in active.iter().zip(lam) {
             let row = rows[r];
             if !row.is_equality() {
-                assert!(l >= -1e-12 * (gs + amax(hx.as_slice())), "{label}: multiplier {l}");
+                assert!(
+                    l >= -1e-12 * (gs + amax(hx.as_slice())),
+                    "{label}: multiplier {l}"
+                );
             }
             let bound = if side > 0.0 { row.hi } else { row.lo };
-            assert!((row.dot(&x) - bound).abs() <= 1e-12 * scale, "{label}: active row off its bound");
+            assert!(
+                (row.dot(&x) - bound).abs() <= 1e-12 * scale,
+                "{label}: active row off its bound"
+            );
             resid[row.i] += side * l;
             if row.j != NONE {
                 resid[row.j] -= side * l;
@@ -154,7 +189,10 @@ fn check<const N: usize>(inst: &Instance<N>, worst: &mut Worst, label: &str) {
     let gscale = gs + amax(hx.as_slice());
     let kkt = amax(resid.as_slice()) / gscale.max(f64::MIN_POSITIVE);
     worst.kkt = worst.kkt.max(kkt);
-    assert!(kkt <= 1e-9, "{label}: KKT residual {kkt:e} relative (status {status})");
+    assert!(
+        kkt <= 1e-9,
+        "{label}: KKT residual {kkt:e} relative (status {status})"
+    );
     worst.iterations = worst.iterations.max(stage.report().iterations);
     // Clarabel on the problem built here.
     let sol = reference::solve(m, hess.as_slice(), g.as_slice(), &rows)
@@ -165,7 +203,10 @@ fn check<const N: usize>(inst: &Instance<N>, worst: &mut Worst, label: &str) {
         .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()))
         / scale;
     worst.solution = worst.solution.max(diff);
-    assert!(diff <= 1e-8, "{label}: differs from clarabel by {diff:e} relative\n{inst:?}");
+    assert!(
+        diff <= 1e-8,
+        "{label}: differs from clarabel by {diff:e} relative\n{inst:?}"
+    );
 }
 
 fn random_instances<const N: usize>(count: usize, seed: u64) -> Worst {
@@ -199,7 +240,10 @@ fn without_active_limits_the_moves_are_the_closed_form() {
         let raw = inst.raw().unwrap();
         let mut stage = inst.stage(QpSolver::ActiveSet);
         let (tau, _) = inst.solve(&mut stage, &raw).unwrap();
-        assert_eq!(tau, raw, "inactive: the unconstrained law's torque bit for bit");
+        assert_eq!(
+            tau, raw,
+            "inactive: the unconstrained law's torque bit for bit"
+        );
         // The QP's own unconstrained moves equal eq. 74's closed form within 1e-12.
         let z0 = stage.last_unconstrained();
         let g = PredictiveHorizon::new(inst.nh, inst.lambda1, inst.y)
@@ -234,7 +278,8 @@ fn degenerate_and_infeasible_instances_follow_the_rule() {
                 inst.dtau_max = SVector::repeat(0.0);
             }
         }
-        inst.tau_prev = SVector::from_fn(|i, _| inst.tau_prev[i].clamp(-inst.tau_max[i], inst.tau_max[i]));
+        inst.tau_prev =
+            SVector::from_fn(|i, _| inst.tau_prev[i].clamp(-inst.tau_max[i], inst.tau_max[i]));
         check(&inst, &mut worst, &format!("degenerate {k}"));
         let raw = inst.raw().unwrap();
         let mut stage = inst.stage(QpSolver::ActiveSet);
@@ -267,7 +312,13 @@ fn degenerate_and_infeasible_instances_follow_the_rule() {
 
 /// `q_r = [sin wt, cos wt]`.
 fn fast(omega: f64, fields: &str) -> Scenario {
-    let term = |phase| vec![Sinusoid { amplitude: 1.0, omega, phase }];
+    let term = |phase| {
+        vec![Sinusoid {
+            amplitude: 1.0,
+            omega,
+            phase,
+        }]
+    };
     let reference = Reference::Sinusoids {
         offset: vec![],
         terms: vec![term(0.0), term(std::f64::consts::FRAC_PI_2)],
@@ -277,7 +328,11 @@ fn fast(omega: f64, fields: &str) -> Scenario {
 
 /// A constrained DITSMPC on the arm, stable preset, with the given limits.
 fn arm(extra: &[(&str, serde_json::Value)]) -> Controller<Arm2, 2> {
-    Controller::new(Arm2::default(), preset(ControllerConfig::stable(Method::Ditsmpc), extra)).unwrap()
+    Controller::new(
+        Arm2::default(),
+        preset(ControllerConfig::stable(Method::Ditsmpc), extra),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -321,7 +376,10 @@ fn constrained_run_keeps_the_limits_and_restores_bit_for_bit() {
         let run = simulate(&c, &sc, 1, true).unwrap();
         assert!(run.success, "{}", run.message);
         let t = run.trajectory.unwrap();
-        assert!(t.active.iter().any(|&k| k > 0), "{solver}: no bound was ever active");
+        assert!(
+            t.active.iter().any(|&k| k > 0),
+            "{solver}: no bound was ever active"
+        );
         for k in 0..t.tau.len() / 2 {
             for (i, lim) in [260.0, 90.0].iter().enumerate() {
                 assert!(t.tau[2 * k + i].abs() <= *lim);
@@ -352,7 +410,11 @@ fn constrained_run_keeps_the_limits_and_restores_bit_for_bit() {
         if k == 200 {
             copy = Some(Controller::from_document(c.document(true)).unwrap());
         }
-        let (s, r, rn) = (state(k), sc.reference_at::<2>(k), sc.reference_at::<2>(k + 1));
+        let (s, r, rn) = (
+            state(k),
+            sc.reference_at::<2>(k),
+            sc.reference_at::<2>(k + 1),
+        );
         let a = c.step(&s, &r, &rn).unwrap();
         if let Some(d) = copy.as_mut() {
             let b = d.step(&s, &r, &rn).unwrap();

@@ -34,6 +34,30 @@ pub struct Observation<'a, const N: usize, const K: usize> {
 
 /// The initial estimate the configuration gives: the `d_init` values, zero for none or for
 /// `"model"` (which the first observation then supplies).
+/// The estimate of an observer driven by the one-period residual
+/// `eps = y(t) - predicted - C D_hat(t-1)`: `next(eps)` is the observer's new `C D_hat(t)`,
+/// the innovation its change; before any prediction exists, the current estimate unchanged.
+#[inline(always)]
+pub(crate) fn from_residual<const N: usize, const K: usize>(
+    current: SVector<f64, N>,
+    predicted: Option<SVector<f64, N>>,
+    y: &SVector<f64, N>,
+    next: impl FnOnce(SVector<f64, N>) -> SVector<f64, N>,
+) -> Estimate<N, K> {
+    let (cd, innovation) = match predicted {
+        Some(p) => {
+            let cd = next(y - p - current);
+            (cd, cd - current)
+        }
+        None => (current, SVector::zeros()),
+    };
+    Estimate {
+        cd,
+        innovation,
+        state: None,
+    }
+}
+
 pub(crate) fn initial<const N: usize>(shared: &SharedConfig) -> SVector<f64, N> {
     shared
         .d_init

@@ -17,7 +17,7 @@
 use nalgebra::{Complex, SVector};
 use serde::{Deserialize, Serialize};
 
-use super::{initial, Estimate, Estimator, Observation};
+use super::{from_residual, initial, Estimate, Estimator, Observation};
 use crate::control::config::SharedConfig;
 use crate::error::{Error, Result};
 
@@ -48,18 +48,9 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Ndob<N, K> {
 
     #[inline(always)]
     fn update(&self, obs: &Observation<'_, N, K>) -> Estimate<N, K> {
-        let (cd, innovation) = match self.predicted {
-            Some(p) => {
-                let cd = self.current + (obs.y - p - self.current) * self.gain;
-                (cd, cd - self.current)
-            }
-            None => (self.current, SVector::zeros()),
-        };
-        Estimate {
-            cd,
-            innovation,
-            state: None,
-        }
+        from_residual(self.current, self.predicted, obs.y, |eps| {
+            self.current + eps * self.gain
+        })
     }
 
     #[inline(always)]

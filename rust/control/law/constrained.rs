@@ -379,11 +379,7 @@ fn clamp<const N: usize>(
     d: &SVector<f64, N>,
     t: &SVector<f64, N>,
 ) -> SVector<f64, N> {
-    SVector::from_fn(|i, _| {
-        tau[i]
-            .clamp(tp[i] - d[i], tp[i] + d[i])
-            .clamp(-t[i], t[i])
-    })
+    SVector::from_fn(|i, _| tau[i].clamp(tp[i] - d[i], tp[i] + d[i]).clamp(-t[i], t[i]))
 }
 
 /// The constrained step behind a lock, so that the controller's read-only step can use its

@@ -97,8 +97,9 @@ impl DitsmpcParams {
         shared: &SharedConfig,
     ) -> Option<ConstrainedDitsmpc<N>> {
         let limit = |v: &Option<Vec<f64>>| {
-            v.as_ref()
-                .map_or(SVector::repeat(f64::INFINITY), |v| SVector::from_column_slice(v))
+            v.as_ref().map_or(SVector::repeat(f64::INFINITY), |v| {
+                SVector::from_column_slice(v)
+            })
         };
         self.constrained.then(|| {
             ConstrainedDitsmpc::new(

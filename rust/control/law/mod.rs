@@ -24,9 +24,9 @@ use crate::linear::PreparedModel;
 use crate::plant::{FullState, Plant, State};
 
 pub use aditsmc::AditsmcParams;
+pub use constrained::{QpReport, QpSolver};
 pub use ctc::{CtcParams, PerJoint, CTC_BANDWIDTH};
 pub use ditsmc::{DitsmcParams, Switching};
-pub use constrained::{QpReport, QpSolver};
 pub use ditsmpc::DitsmpcParams;
 pub use ditsmpc::MAX_HORIZON;
 
