@@ -1,5 +1,6 @@
 //! Rigid-body dynamics of the 7-DOF Panda: RNEA, CRBA, forward dynamics (CRBA + Cholesky), the
-//! Jacobians of q'' (dual-number RNEA derivatives), the Coriolis matrix; the zero-order hold of
+//! Jacobians of q'' (analytic RNEA derivatives), the RNEA derivatives analytic and by dual
+//! numbers (their test reference), the Coriolis matrix; the zero-order hold of
 //! its 14-state linearization, structured (rust/linear/structured.rs) and general (the
 //! exponential of the 21 x 21 augmented matrix), at `Ts = 0.01` s and at `Ts = 0.001` s.
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -24,6 +25,13 @@ fn serial(c: &mut Criterion) {
     });
     g.bench_function("accel_jacobians", |b| {
         b.iter(|| arm.accel_jacobians(black_box(&q), black_box(&dq), black_box(&tau)))
+    });
+    let ddq = arm.forward_dynamics(&q, &dq, &tau).unwrap();
+    g.bench_function("rnea_derivatives", |b| {
+        b.iter(|| arm.rnea_derivatives(black_box(&q), black_box(&dq), black_box(&ddq)))
+    });
+    g.bench_function("rnea_derivatives_dual", |b| {
+        b.iter(|| arm.rnea_derivatives_dual(black_box(&q), black_box(&dq), black_box(&ddq)))
     });
     g.bench_function("coriolis", |b| {
         b.iter(|| arm.coriolis(black_box(&q), black_box(&dq)))

@@ -1,7 +1,10 @@
-//! Exact Jacobians of the forward dynamics by forward-mode dual numbers (`num-dual`): one pass
-//! of the generic RNEA with `N` derivative directions for `q`, one for `q'`, then
-//! `d q''/d x = -M^-1 d RNEA/d x` at `(q, q', q'')`, `d q''/d tau = M^-1` (the identity
-//! `RNEA(q, q', FD(q, q', tau)) = tau` differentiated). The same dual CRBA gives `dM/dq_k`.
+//! Exact Jacobians of the forward dynamics: `d q''/d x = -M^-1 d RNEA/d x` at `(q, q', q'')`,
+//! `d q''/d tau = M^-1` (the identity `RNEA(q, q', FD(q, q', tau)) = tau` differentiated), with
+//! `d RNEA/d x` from the analytic recursion of `rnea_derivatives.rs`. The same derivatives by
+//! forward-mode dual numbers (`num-dual`: one pass of the generic RNEA with `N` derivative
+//! directions for `q`, one for `q'`) stay as the reference the analytic ones are tested
+//! against (about 4 times slower on the Panda: `benches/serial.rs`); the dual CRBA gives
+//! `dM/dq_k`.
 
 #![allow(clippy::needless_range_loop)] // index recursions over parent/child bodies
 
@@ -10,7 +13,7 @@ use num_dual::DualSVec64;
 
 use super::crba::crba_generic;
 use super::model::SerialArm;
-use super::rnea::{rnea_generic, to_array, Terms};
+use super::rnea::{rnea_generic, Terms};
 use crate::error::Result;
 
 /// Jacobians of `q''(q, q', tau)`.
@@ -42,8 +45,9 @@ fn jacobian<const N: usize>(out: [DualSVec64<N>; N]) -> SMatrix<f64, N, N> {
 }
 
 impl<const N: usize> SerialArm<N> {
-    /// `d RNEA / d q` and `d RNEA / d q'` at `(q, q', q'')` (friction and armature included).
-    pub fn rnea_derivatives(
+    /// `d RNEA / d q` and `d RNEA / d q'` at `(q, q', q'')` (friction and armature included),
+    /// by dual numbers: the reference for the analytic `rnea_derivatives`.
+    pub fn rnea_derivatives_dual(
         &self,
         q: &SVector<f64, N>,
         dq: &SVector<f64, N>,
@@ -55,27 +59,20 @@ impl<const N: usize> SerialArm<N> {
         (jacobian(by_q), jacobian(by_dq))
     }
 
-    /// The analytic Jacobians of `q''` with respect to `q`, `q'` and `tau`.
+    /// The analytic Jacobians of `q''` with respect to `q`, `q'` and `tau` (one world-frame
+    /// pass for `M`, `q''` and the RNEA derivatives: `rnea_derivatives.rs`).
     pub fn accel_jacobians(
         &self,
         q: &SVector<f64, N>,
         dq: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> Result<AccelJacobians<N>> {
-        let chol = self.mass_cholesky(q)?;
-        let bias = SVector::from(rnea_generic(
-            self,
-            &to_array(q),
-            &to_array(dq),
-            &[0.0; N],
-            Terms::ALL,
-        ));
-        let ddq = chol.solve(&(tau - bias));
-        let (rq, rdq) = self.rnea_derivatives(q, dq, &ddq);
+        let (chol, ddq, rq, rdq) = self.dynamics_and_derivatives(q, dq, tau)?;
+        let inv = chol.inverse();
         Ok(AccelJacobians {
-            d_q: -chol.solve(&rq),
-            d_dq: -chol.solve(&rdq),
-            d_tau: chol.inverse(),
+            d_q: -(inv * rq),
+            d_dq: -(inv * rdq),
+            d_tau: inv,
             ddq,
         })
     }

@@ -1,6 +1,6 @@
 //! Rigid-body dynamics of serial manipulators (1..=7 joints, revolute or prismatic, on a fixed
 //! base): RNEA, CRBA, forward dynamics by Cholesky, the Christoffel Coriolis matrix, energies,
-//! and exact Jacobians of `q''` by forward-mode dual numbers; builders from DH tables and URDF;
+//! and exact Jacobians of `q''` (analytic RNEA derivatives, dual numbers as their reference); builders from DH tables and URDF;
 //! the shipped robots. Self-contained: not yet a `Plant` (see issue "Any serial manipulator").
 //!
 //! Friction (true plant only, off unless set): `tau_f = b q' + f_c tanh(q' / v_c)` per joint,
@@ -17,6 +17,7 @@ pub mod dh;
 pub mod model;
 pub mod plant;
 pub mod rnea;
+mod rnea_derivatives;
 pub mod robots;
 pub mod spatial;
 pub mod urdf;

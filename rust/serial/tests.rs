@@ -139,6 +139,69 @@ fn jacobians_match_central_differences() {
     }
 }
 
+/// The analytic RNEA derivatives equal the dual-number ones (an independent computation: the
+/// same RNEA differentiated by forward-mode arithmetic) on every shipped robot, with friction,
+/// armature and prismatic joints mixed in.
+fn analytic_derivatives_equal_dual<const N: usize>(arm: &SerialArm<N>, seed: &mut u64) {
+    for _ in 0..200 {
+        let q = random::<N>(seed, 3.0);
+        let dq = random::<N>(seed, 2.0);
+        let ddq = random::<N>(seed, 5.0);
+        let (aq, av) = arm.rnea_derivatives(&q, &dq, &ddq);
+        let (dq_ref, dv_ref) = arm.rnea_derivatives_dual(&q, &dq, &ddq);
+        let sq = dq_ref.abs().max().max(1e-300);
+        let sv = dv_ref.abs().max().max(1e-300);
+        assert!((aq - dq_ref).abs().max() <= 1e-12 * sq, "d/dq {aq} {dq_ref}");
+        assert!((av - dv_ref).abs().max() <= 1e-12 * sv, "d/dq' {av} {dv_ref}");
+        // The fused pass of accel_jacobians: its M, q'' and Jacobians against CRBA, the
+        // Cholesky forward dynamics and -M^-1 times the dual derivatives.
+        let tau = random::<N>(seed, 20.0);
+        let j = arm.accel_jacobians(&q, &dq, &tau).unwrap();
+        let ddq_ref = arm.forward_dynamics(&q, &dq, &tau).unwrap();
+        let minv = arm.mass_inverse(&q).unwrap();
+        let (rq, rv) = arm.rnea_derivatives_dual(&q, &dq, &ddq_ref);
+        let close = |a: SMatrix<f64, N, N>, b: SMatrix<f64, N, N>| {
+            (a - b).abs().max() <= 1e-10 * b.abs().max().max(1e-300)
+        };
+        assert!((j.ddq - ddq_ref).abs().max() <= 1e-10 * ddq_ref.abs().max().max(1.0));
+        assert!(close(j.d_tau, minv), "d/dtau");
+        assert!(close(j.d_q, -(minv * rq)), "d/dq");
+        assert!(close(j.d_dq, -(minv * rv)), "d/dq'");
+    }
+}
+
+#[test]
+fn analytic_rnea_derivatives_equal_dual_numbers() {
+    let mut seed = 11;
+    for chain in [robots::panda(), robots::ur5(), robots::puma560(), robots::puma560_geared()] {
+        let mut chain = chain.unwrap();
+        let n = chain.n_joints();
+        for (k, l) in chain.links.iter_mut().enumerate() {
+            l.viscous = 0.1 * k as f64;
+            l.coulomb = if k % 2 == 0 { 0.3 } else { 0.0 };
+            l.armature += 0.05;
+        }
+        if n == 7 {
+            analytic_derivatives_equal_dual(&chain.try_into_static::<7>().unwrap(), &mut seed);
+        } else {
+            analytic_derivatives_equal_dual(&chain.try_into_static::<6>().unwrap(), &mut seed);
+        }
+    }
+    // Prismatic joints inside the chain (the Panda with joints 2 and 5 sliding).
+    let mut chain = robots::panda().unwrap();
+    chain.links[1].kind = JointKind::Prismatic;
+    chain.links[4].kind = JointKind::Prismatic;
+    analytic_derivatives_equal_dual(&chain.try_into_static::<7>().unwrap(), &mut seed);
+    analytic_derivatives_equal_dual(
+        &robots::planar(3).unwrap().try_into_static::<3>().unwrap(),
+        &mut seed,
+    );
+    analytic_derivatives_equal_dual(
+        &robots::arm2().unwrap().try_into_static::<2>().unwrap(),
+        &mut seed,
+    );
+}
+
 #[test]
 fn energy_is_conserved_without_friction() {
     // Classical RK4 is fourth order: the energy drift over a fixed time is O(h^4). Over 1 s of
