@@ -2,7 +2,7 @@
 
 For the Panda (7 joints, the vendored URDF), UR5 and the PUMA 560: RNEA, the mass matrix
 (CRBA), forward dynamics (ABA) and the derivatives of forward dynamics (ditsmpc: `jacobians`,
-the Jacobians of q'' by dual numbers, against `pinocchio.computeABADerivatives`). Each call is
+the Jacobians of q'' from the analytic RNEA derivatives, against `pinocchio.computeABADerivatives`). Each call is
 timed with `timeit` over the same random states; the median per call of `--repeats` batches is
 printed with the ratio ditsmpc / Pinocchio. Both include the Python call overhead (argument
 conversion, result array), which at this size is a large part of the time.

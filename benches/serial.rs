@@ -2,11 +2,14 @@
 //! Jacobians of q'' (analytic RNEA derivatives), the RNEA derivatives analytic and by dual
 //! numbers (their test reference), the Coriolis matrix; the zero-order hold of
 //! its 14-state linearization, structured (rust/linear/structured.rs) and general (the
-//! exponential of the 21 x 21 augmented matrix), at `Ts = 0.01` s and at `Ts = 0.001` s.
+//! exponential of the 21 x 21 augmented matrix), at `Ts = 0.01` s and at `Ts = 0.001` s; and
+//! one controller step of each law re-linearized at the measured state (the stable preset with
+//! `model="measured"`: Jacobians, ZOH of the 14-state model, `(CB)^-1`, the law's gains).
 use criterion::{criterion_group, criterion_main, Criterion};
+use ditsmpc::config::{ControllerConfig, Method, ModelMode};
 use ditsmpc::plant::Plant;
-use ditsmpc::serial::robots;
-use ditsmpc::{zoh, Dims, Discretize};
+use ditsmpc::serial::{robots, SerialArm};
+use ditsmpc::{zoh, Controller, Dims, Discretize, FullState, State};
 use nalgebra::{SMatrix, SVector};
 use std::hint::black_box;
 
@@ -63,5 +66,46 @@ fn serial(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, serial);
+/// Inputs along a smooth motion about the Panda's ready pose (the step's cost does not depend on
+/// the tracking error; a moving state keeps every branch honest).
+fn panda_inputs(n: usize) -> Vec<(FullState<7, 2>, State<7>, State<7>)> {
+    let q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let at = |t: f64, lag: f64| {
+        State::new(
+            SVector::<f64, 7>::from_fn(|i, _| q0[i] + 0.2 * (t + i as f64 + lag).sin()),
+            SVector::<f64, 7>::from_fn(|i, _| 0.2 * (t + i as f64 + lag).cos()),
+        )
+    };
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            (at(t, 0.01).full(), at(t, 0.0), at(t + 0.01, 0.0))
+        })
+        .collect()
+}
+
+fn panda_controller_step(c: &mut Criterion) {
+    let arm: SerialArm<7> = robots::panda().unwrap().try_into_static::<7>().unwrap();
+    let inputs = panda_inputs(256);
+    let mut g = c.benchmark_group("serial_panda_controller");
+    for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+        let mut config = ControllerConfig::stable(method);
+        config.shared.model = ModelMode::Measured;
+        let mut ctrl = Controller::new(arm.clone(), config).unwrap();
+        let mut i = 0;
+        g.bench_function(format!("step_measured/{}", method.name()), |b| {
+            b.iter(|| {
+                let (s, r, rn) = &inputs[i];
+                i += 1;
+                if i == inputs.len() {
+                    i = 0;
+                }
+                black_box(ctrl.step(black_box(s), black_box(r), black_box(rn))).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, serial, panda_controller_step);
 criterion_main!(benches);

@@ -9,6 +9,8 @@
 //! - `step_fixed`, `step_measured`: `[n]` (default 100,000) `Controller::step` calls on
 //!   recorded inputs (the recording itself costs the same for every `n`: per call = the
 //!   difference between two `n`, divided),
+//! - `panda_step_measured`: `[n]` re-linearized steps of the 7-DOF Panda on the inputs of
+//!   `benches/serial.rs` (a smooth motion about the ready pose),
 //!
 //! and `<law>` one of `ditsmc`, `aditsmc`, `ditsmpc` (the stable preset; `fixed` at `q0 = 0`).
 //! The environment variable `DITSMPC_ESTIMATOR` (default `delay`) picks the estimator.
@@ -84,7 +86,29 @@ fn main() -> ditsmpc::Result<()> {
         println!("{work}: {} steps", c.memory().steps);
         Ok(())
     };
+    let panda_steps = || -> ditsmpc::Result<()> {
+        use nalgebra::SVector;
+        let arm = ditsmpc::serial::robots::panda()?.try_into_static::<7>()?;
+        let mut config = ControllerConfig::stable(method);
+        config.shared.model = ModelMode::Measured;
+        let mut c = Controller::new(arm, config)?;
+        let q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+        let at = |t: f64, lag: f64| {
+            State::new(
+                SVector::<f64, 7>::from_fn(|i, _| q0[i] + 0.2 * (t + i as f64 + lag).sin()),
+                SVector::<f64, 7>::from_fn(|i, _| 0.2 * (t + i as f64 + lag).cos()),
+            )
+        };
+        let n = args.get(3).and_then(|n| n.parse().ok()).unwrap_or(1000);
+        for k in 0..n {
+            let t = (k % 256) as f64 * 0.01;
+            black_box(c.step(&at(t, 0.01).full(), &at(t, 0.0), &at(t + 0.01, 0.0))?);
+        }
+        println!("{work}: {} steps", c.memory().steps);
+        Ok(())
+    };
     match work {
+        "panda_step_measured" => panda_steps()?,
         "prepare" => {
             let (_, models) = prepare(
                 &controller(method, ModelMode::Reference)?,

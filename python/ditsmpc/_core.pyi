@@ -289,7 +289,8 @@ class Plant:
         """
     def jacobians(self, s: _ArrayLike, tau: _ArrayLike) -> Tuple[_Array, _Array]:
         """The Jacobians of ``f`` at any point ``(s, tau)``: ``Al = df/ds``, ``Bl = df/dtau``
-        (analytic for ``Arm2``, exact dual-number derivatives for ``SerialArm``).
+        (analytic for ``Arm2``; for ``SerialArm`` the analytic derivatives of the recursive
+        Newton-Euler algorithm).
 
         Parameters
         ----------

@@ -3,8 +3,8 @@
 //!
 //! The true plant's acceleration includes joint friction and armature (`forward_dynamics`);
 //! `mass_matrix` includes the armature, `coriolis` and `gravity` are the rigid-body terms
-//! (friction is not part of `C q' + G`). The Jacobians are the exact dual-number ones
-//! (`derivatives.rs`), friction included.
+//! (friction is not part of `C q' + G`). The Jacobians are the analytic ones
+//! (`derivatives.rs`, `rnea_derivatives.rs`), friction included.
 //!
 //! Scaling for parameter-mismatch studies (`Scenario.plant_scale`, physical names only):
 //! `mass` (every body) or `mass[i]` (body `i`, 0-based from the base) multiplies the body's mass
