@@ -124,7 +124,7 @@ where
                 };
                 let (st, u) = self.plant().equilibrium(&q);
                 let d: DiscreteModel<N, K> = Dims::<N, K>::discretize(
-                    &self.plant().linearization(&st, &u),
+                    &self.plant().model_linearization(&st, &u),
                     self.config().ts(),
                 )
                 .map_err(|e| locate(e, "q"))?;

@@ -14,7 +14,9 @@ use crate::control::Controller;
 use crate::error::{check_len, Error, Result};
 use crate::linear::{Dims, Discretize};
 use crate::monte_carlo::{monte_carlo, BatchControl};
-use crate::plant::{full_state_from_slice, Arm2, Linearization, Pendulums, Plant, State};
+use crate::plant::{
+    full_state_from_slice, Arm2, FlexibleJointArm, Linearization, Pendulums, Plant, State,
+};
 use crate::scenario::Scenario;
 use crate::serial::{AnySerialArm, SerialArm, SerialChain};
 use crate::simulate::{simulate_cancellable, RunResult};
@@ -195,7 +197,9 @@ macro_rules! plants {
             pub fn step_into(&self, s: &[f64], u: &[f64], dt: f64, substeps: usize, out: &mut [f64]) -> Result<()> {
                 match self { $(AnyPlant::$variant(p) => {
                     check_len("s_out", out, $n * $k)?;
-                    let x = p.step(&full_state_from_slice::<$n, $k>("s", s)?, &vector::<$n>("tau", u)?, dt, substeps);
+                    let s = full_state_from_slice::<$n, $k>("s", s)?;
+                    p.substeps(&s, dt, substeps)?;
+                    let x = p.step(&s, &vector::<$n>("tau", u)?, dt, substeps);
                     out.copy_from_slice(x.as_slice());
                     Ok(())
                 })* }
@@ -203,7 +207,9 @@ macro_rules! plants {
             /// RK4 over `dt` in `substeps` steps, input held.
             pub fn step(&self, s: &[f64], u: &[f64], dt: f64, substeps: usize) -> Result<Vec<f64>> {
                 match self { $(AnyPlant::$variant(p) => {
-                    let x = p.step(&full_state_from_slice::<$n, $k>("s", s)?, &vector::<$n>("tau", u)?, dt, substeps);
+                    let s = full_state_from_slice::<$n, $k>("s", s)?;
+                    p.substeps(&s, dt, substeps)?;
+                    let x = p.step(&s, &vector::<$n>("tau", u)?, dt, substeps);
                     finite("s, tau", x.as_slice().to_vec())
                 })* }
             }
@@ -331,6 +337,8 @@ plants! {
     Serial5 => SerialArm<5>, 5, 2;
     Serial6 => SerialArm<6>, 6, 2;
     Serial7 => SerialArm<7>, 7, 2;
+    Flexible1 => FlexibleJointArm<Pendulums<1>, 1>, 1, 4;
+    Flexible2 => FlexibleJointArm<Arm2, 2>, 2, 4;
 }
 
 /// `Pendulums` with `n_joints` joints (1..=7).
@@ -380,6 +388,78 @@ pub fn as_serial(plant: &AnyPlant) -> Option<AnySerialArm> {
         AnyPlant::Serial5(a) => AnySerialArm::J5(a.clone()),
         AnyPlant::Serial6(a) => AnySerialArm::J6(a.clone()),
         AnyPlant::Serial7(a) => AnySerialArm::J7(a.clone()),
+        _ => return None,
+    })
+}
+
+/// The parameters of a flexible-joint arm, per joint: stiffness, damping, rotor inertia,
+/// deflection damping.
+pub struct FlexibleParameters<'a> {
+    pub stiffness: &'a [f64],
+    pub damping: &'a [f64],
+    pub rotor_inertia: &'a [f64],
+    pub deflection_damping: &'a [f64],
+    pub model: crate::plant::FlexModel,
+}
+
+/// A flexible-joint arm on `rigid` (compiled for `Arm2` and one-joint `Pendulums`).
+pub fn flexible(rigid: &AnyPlant, p: &FlexibleParameters<'_>) -> Result<AnyPlant> {
+    fn make<R: crate::plant::FlexibleBase<N>, const N: usize>(
+        rigid: &R,
+        p: &FlexibleParameters<'_>,
+    ) -> Result<FlexibleJointArm<R, N>> {
+        FlexibleJointArm::new(
+            rigid.clone(),
+            vector::<N>("stiffness", p.stiffness)?,
+            vector::<N>("damping", p.damping)?,
+            vector::<N>("rotor_inertia", p.rotor_inertia)?,
+            vector::<N>("deflection_damping", p.deflection_damping)?,
+            p.model,
+        )
+    }
+    Ok(match rigid {
+        AnyPlant::Arm2(r) => AnyPlant::Flexible2(make(r, p)?),
+        AnyPlant::Pendulums1(r) => AnyPlant::Flexible1(make(r, p)?),
+        _ => {
+            return Err(Error::parameter(
+                "rigid",
+                format!(
+                    "a flexible-joint arm is compiled in for Arm2 and Pendulums(1) only, got {} with {} joints",
+                    rigid.kind(),
+                    rigid.n_joints()
+                ),
+            ))
+        }
+    })
+}
+
+/// The rigid arm and the parameters of a flexible-joint arm, if `plant` is one:
+/// `(rigid, [stiffness, damping, rotor_inertia, deflection_damping], model)`.
+pub fn as_flexible(plant: &AnyPlant) -> Option<(AnyPlant, [Vec<f64>; 4], crate::plant::FlexModel)> {
+    fn parts<R: Clone, const N: usize>(
+        p: &FlexibleJointArm<R, N>,
+    ) -> (R, [Vec<f64>; 4], crate::plant::FlexModel) {
+        let v = |x: &SVector<f64, N>| x.as_slice().to_vec();
+        (
+            p.rigid.clone(),
+            [
+                v(&p.stiffness),
+                v(&p.damping),
+                v(&p.rotor_inertia),
+                v(&p.deflection_damping),
+            ],
+            p.model,
+        )
+    }
+    Some(match plant {
+        AnyPlant::Flexible1(p) => {
+            let (r, v, m) = parts(p);
+            (AnyPlant::Pendulums1(r), v, m)
+        }
+        AnyPlant::Flexible2(p) => {
+            let (r, v, m) = parts(p);
+            (AnyPlant::Arm2(r), v, m)
+        }
         _ => return None,
     })
 }

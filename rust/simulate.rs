@@ -111,6 +111,8 @@ where
         Some(p) => p.scaled(&scenario.plant_scale)?,
         None => controller.plant().scaled(&scenario.plant_scale)?,
     };
+    // A plant that cannot integrate `Ts` stably from the initial state refuses it here.
+    plant.substeps(&scenario.initial(&plant), ts, scenario.substeps)?;
     // Checked here, made again per run (a plant is a few numbers).
     scenario.plant_after::<P, N, K>()?;
     let models = match controller.wants_reference_models() {

@@ -105,7 +105,7 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
     where
         Dims<N, K>: Discretize<N, K>,
     {
-        let d = Dims::<N, K>::discretize(&plant.linearization(s, u), ts)?;
+        let d = Dims::<N, K>::discretize(&plant.model_linearization(s, u), ts)?;
         Self::new(output.project(&d), max_condition, law)
     }
 }

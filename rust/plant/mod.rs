@@ -13,9 +13,11 @@
 //! `RigidArm` trait and are plants through one blanket implementation.
 
 mod arm2;
+pub mod flexible;
 mod pendulums;
 
 pub use arm2::Arm2;
+pub use flexible::{FlexModel, FlexibleBase, FlexibleJointArm};
 pub use pendulums::Pendulums;
 
 use nalgebra::{SMatrix, SVector};
@@ -191,6 +193,20 @@ pub trait Plant<const N: usize, const K: usize>:
         )
     }
 
+    /// The linearization the controller's model is made from (default: `linearization`; a
+    /// flexible-joint arm may offer its stiff limit instead).
+    #[inline]
+    fn model_linearization(&self, s: &FullState<N, K>, u: &SVector<f64, N>) -> Linearization<N, K> {
+        self.linearization(s, u)
+    }
+
+    /// The RK4 substeps `step` takes over `dt` from `s` when asked for `requested`, or an error
+    /// when the plant cannot integrate `dt` stably (checked once before a run). Default:
+    /// `requested`.
+    fn substeps(&self, _s: &FullState<N, K>, _dt: f64, requested: usize) -> Result<usize> {
+        Ok(requested)
+    }
+
     /// Classical fourth-order Runge-Kutta over `dt`, in `substeps` equal steps, input held.
     /// The caller guarantees `dt > 0` and `substeps >= 1` (checked at the public entry points).
     #[inline]
@@ -201,17 +217,29 @@ pub trait Plant<const N: usize, const K: usize>:
         dt: f64,
         substeps: usize,
     ) -> FullState<N, K> {
-        let h = dt / substeps as f64;
-        let mut x = *s;
-        for _ in 0..substeps {
-            let k1 = self.dynamics(&x, u);
-            let k2 = self.dynamics(&(x + k1 * (0.5 * h)), u);
-            let k3 = self.dynamics(&(x + k2 * (0.5 * h)), u);
-            let k4 = self.dynamics(&(x + k3 * h), u);
-            x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-        }
-        x
+        rk4(self, s, u, dt, substeps)
     }
+}
+
+/// Classical fourth-order Runge-Kutta of `plant` over `dt` in `substeps` equal steps, input held.
+#[inline]
+pub fn rk4<P: Plant<N, K>, const N: usize, const K: usize>(
+    plant: &P,
+    s: &FullState<N, K>,
+    u: &SVector<f64, N>,
+    dt: f64,
+    substeps: usize,
+) -> FullState<N, K> {
+    let h = dt / substeps as f64;
+    let mut x = *s;
+    for _ in 0..substeps {
+        let k1 = plant.dynamics(&x, u);
+        let k2 = plant.dynamics(&(x + k1 * (0.5 * h)), u);
+        let k3 = plant.dynamics(&(x + k2 * (0.5 * h)), u);
+        let k4 = plant.dynamics(&(x + k3 * h), u);
+        x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+    }
+    x
 }
 
 /// A rigid `N`-joint manipulator `M(q) q'' + C(q, q') q' + G(q) = tau` (eq. 1). Every rigid arm

@@ -34,6 +34,11 @@ pub fn wrap_plant(py: Python<'_>, plant: AnyPlant) -> PyResult<Bound<'_, PyAny>>
         AnyPlant::Arm2(_) => {
             Bound::new(py, PyClassInitializer::from(base).add_subclass(PyArm2))?.into_any()
         }
+        AnyPlant::Flexible1(_) | AnyPlant::Flexible2(_) => Bound::new(
+            py,
+            PyClassInitializer::from(base).add_subclass(super::flexible::PyFlexibleJointArm),
+        )?
+        .into_any(),
         _ => Bound::new(py, PyClassInitializer::from(base).add_subclass(PyPendulums))?.into_any(),
     };
     Ok(obj)
@@ -231,11 +236,13 @@ impl PyPlant {
                 dt,
                 substeps,
             )
-            .map_err(|_| {
-                to_py(Error::parameter(
+            .map_err(|e| match e {
+                // A plant that refuses `dt` (a flexible joint's fastest mode) says why.
+                Error::Parameter { ref name, .. } if name == "Ts" => to_py(e),
+                _ => to_py(Error::parameter(
                     "s, tau, dt",
                     "the result is not finite (the inputs are too large)",
-                ))
+                )),
             })?;
         Ok(to_array1(py, next))
     }
@@ -308,6 +315,7 @@ impl PyPlant {
             .unwrap_or_default();
         let name = match self.inner {
             AnyPlant::Arm2(_) => "Arm2".to_string(),
+            AnyPlant::Flexible1(_) | AnyPlant::Flexible2(_) => "FlexibleJointArm".to_string(),
             _ if crate::dynamic::as_serial(&self.inner).is_some() => {
                 return format!("SerialArm(n_joints={})", self.inner.n_joints())
             }
