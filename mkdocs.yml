@@ -115,6 +115,8 @@ nav:
       - Disturbance observers, full table: observers_table.md
       - Constrained DITSMPC: CONSTRAINTS.md
       - Constrained DITSMPC, full table: constraints_table.md
+      - Flexible joints (compliance): COMPLIANCE.md
+      - Flexible joints, full table: compliance_table.md
       - The study store: STORE.md
       - Embedding (C, C++): EMBEDDING.md
       - Benchmarks: BENCHMARKS.md

@@ -7,7 +7,7 @@ Units are SI: rad, rad/s, N m, s. Vectors are flat float64 arrays; a rigid arm's
 ``s = [q, q']`` of shape ``(n_states,) = (2 n_joints,)``.
 """
 
-from typing import Any, Callable, Dict, Optional, Sequence, Tuple, final
+from typing import Any, Callable, Dict, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 from typing_extensions import disjoint_base
@@ -582,6 +582,83 @@ class Pendulums(Plant):
         coupling: Optional[float] = None,
         gravity_torque: Optional[float] = None,
     ) -> Pendulums: ...
+
+@final
+class FlexibleJointArm(Plant):
+    """Spong's flexible-joint arm on a rigid arm: each link is driven by a motor of reflected
+    inertia ``B`` through a spring ``K`` and a damper ``D``,
+
+    ``M(q) q'' + C(q, q') q' + G(q) = K (theta - q) + D (theta' - q')``,
+    ``B theta'' + K (theta - q) + D (theta' - q') = tau - K_v (theta' - q')``
+
+    (M. W. Spong, ASME J. Dyn. Syst. Meas. Control 109, 1987). State
+    ``s = [q, theta, q', theta']`` (``4 n_joints`` entries, rad and rad/s); input the motor
+    torque (N m). The equilibrium at link position ``q`` is ``theta = q + K^-1 G(q)`` with
+    ``tau = G(q)``; ``energy`` counts links, rotors and springs. ``step`` takes at least the RK4
+    substeps that keep ``|lambda| h <= 0.2`` for the fastest joint mode and raises
+    ``ParameterError`` (named ``Ts``) for a ``dt`` that needs more than 100000; a run refuses
+    such a ``Ts`` the same way. docs/COMPLIANCE.md compares the designs on it.
+
+    Parameters
+    ----------
+    rigid : Arm2 or Pendulums, optional
+        The rigid links: ``Arm2`` (default) or a one-joint ``Pendulums`` (the two compiled in).
+    stiffness : float or array_like, optional
+        ``K`` per joint (N m/rad), > 0; default 1e4 (an assumption of harmonic-drive order).
+    damping : float or array_like, optional
+        ``D`` per joint (N m s/rad), >= 0; default 1.0 (assumption: lightly damped).
+    rotor_inertia : float or array_like, optional
+        ``B`` per joint (kg m^2), > 0; default 0.5 (assumption: 1e-4 kg m^2 rotor, 1:70 gear).
+    deflection_damping : float or array_like, optional
+        ``K_v`` (N m s/rad), >= 0, the composite design's damping of the deflection rate
+        (design (d)); default 0.
+    model : str, optional
+        The linearization a ``Controller`` on this plant uses: ``"full"`` (default, the
+        ``4 n_joints`` model; designs (b), (c)) or ``"rigid"`` (the rigid arm with ``M + B``:
+        the laws designed on the rigid model, designs (a), (d)). The plant itself always
+        integrates the full model.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive stiffness or rotor inertia, a negative damping (named), an unknown
+        ``model``, or a rigid arm that is not compiled in.
+
+    Examples
+    --------
+    >>> p = FlexibleJointArm(Pendulums(1, inertia=10.0, coupling=0.0, gravity_torque=9.8),
+    ...                      stiffness=100.0, rotor_inertia=1.0)
+    >>> s, tau = p.equilibrium([0.0])
+    >>> s, tau
+    (array([0.   , 0.098, 0.   , 0.   ]), array([9.8]))
+    """
+    def __new__(
+        cls,
+        rigid: Optional[Plant] = None,
+        stiffness: Optional[Union[float, _ArrayLike]] = None,
+        damping: Optional[Union[float, _ArrayLike]] = None,
+        rotor_inertia: Optional[Union[float, _ArrayLike]] = None,
+        deflection_damping: Optional[Union[float, _ArrayLike]] = None,
+        model: Optional[str] = None,
+    ) -> FlexibleJointArm: ...
+    @property
+    def rigid(self) -> Plant:
+        """The rigid links (a new object)."""
+    @property
+    def stiffness(self) -> _Array:
+        """``K`` per joint (N m/rad)."""
+    @property
+    def damping(self) -> _Array:
+        """``D`` per joint (N m s/rad)."""
+    @property
+    def rotor_inertia(self) -> _Array:
+        """``B`` per joint (kg m^2)."""
+    @property
+    def deflection_damping(self) -> _Array:
+        """``K_v`` per joint (N m s/rad)."""
+    @property
+    def model(self) -> str:
+        """``"full"`` or ``"rigid"``: the linearization a controller uses."""
 
 @final
 class Controller:

@@ -1,5 +1,5 @@
 """Command line: ``python -m ditsmpc reproduce [--out DIR] [--preset paper|stable|both] [--seeds K] [--html]``
-``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial | observers | constraints [--seeds K]``."""
+``python -m ditsmpc calibrate`` and ``python -m ditsmpc study serial | observers | constraints | compliance [--seeds K]``."""
 
 from __future__ import annotations
 
@@ -37,8 +37,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     cal.add_argument("--seeds", type=int, default=50)
     st = sub.add_parser("study", help="studies beyond the paper: 'serial' (every law on the PUMA 560 and the Panda), "
                         "'observers' (every law x every disturbance estimator x seven disturbance classes), "
-                        "'constraints' (limits inside DITSMPC's QP against clipping, docs/CONSTRAINTS.md)")
-    st.add_argument("name", choices=["serial", "observers", "constraints"])
+                        "'constraints' (limits inside DITSMPC's QP against clipping, docs/CONSTRAINTS.md), "
+                        "'compliance' (the designs on the flexible-joint arm as the stiffness falls, docs/COMPLIANCE.md)")
+    st.add_argument("name", choices=["serial", "observers", "constraints", "compliance"])
     st.add_argument("--estimate-seeds", type=int, default=20, help="observers: seeds replayed for the estimate's own error (default 20)")
     st.add_argument("--out", default="docs", help="output folder of the table, results and figures (default: docs)")
     st.add_argument("--seeds", type=int, default=1000)
@@ -63,6 +64,14 @@ def main(argv: Optional[List[str]] = None) -> int:
             result = study_constraints.main(args.out, args.seeds, progress=True)
             print(study_constraints.table(result))
             print(f"wrote {args.out}/constraints_table.md, constraints_results.json in {time.perf_counter() - start:.1f} s")
+            return 0
+        if args.name == "compliance":
+            from ditsmpc import study_compliance
+
+            start = time.perf_counter()
+            rows = study_compliance.main(args.out, args.seeds, progress=True)
+            print(study_compliance.table(rows))
+            print(f"wrote {args.out}/compliance_table.md, compliance_results.json in {time.perf_counter() - start:.1f} s")
             return 0
         from ditsmpc import study_serial
 

@@ -191,7 +191,30 @@ where
         }
         bl.fixed_view_mut::<N, N>(bi * N, 0).copy_from(&lin.b[bi]);
     }
-    let (a, b) = zoh(&al, &bl, ts)?;
+    // A stiff model (a flexible joint: large but oscillatory entries) beyond the norm the hold
+    // accepts in one piece: the hold over `ts / 2^j`, squared `j` times
+    // (`A_2h = A_h^2`, `B_2h = A_h B_h + B_h`); a truly unstable one still overflows and is
+    // refused below. Rigid arms (`K = 2`) keep the plain refusal.
+    let norm = (0..S)
+        .map(|j| al.column(j).lp_norm(1) * ts)
+        .chain((0..N).map(|j| bl.column(j).lp_norm(1) * ts))
+        .fold(0.0, f64::max);
+    let halvings = if K > 2 && norm.is_finite() && norm > ZOH_NORM_LIMIT {
+        (norm / ZOH_NORM_LIMIT).log2().ceil().clamp(0.0, 64.0) as i32
+    } else {
+        0
+    };
+    let (mut a, mut b) = zoh(&al, &bl, ts / 2f64.powi(halvings))?;
+    for _ in 0..halvings {
+        b = a * b + b;
+        a = a * a;
+    }
+    if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
+        return Err(Error::parameter(
+            "Al",
+            "the discretisation overflows (the linearization is unstable over Ts)",
+        ));
+    }
     Ok(DiscreteModel {
         a: std::array::from_fn(|bi| {
             std::array::from_fn(|bj| a.fixed_view::<N, N>(bi * N, bj * N).into_owned())
