@@ -23,6 +23,7 @@ __all__ = [
     "_plant_from_json",
     "Arm2",
     "Controller",
+    "FlexibleJointArm",
     "ESTIMATORS",
     "SerialArm",
     "MASTER_SEED",

@@ -136,7 +136,7 @@ def cell(design: str, omega_ts: float, seeds: int) -> Dict[str, Any]:
     deflection = plant.gravity(q) / plant.stiffness
     res = monte_carlo(ctrl, scenario(), seeds, progress=False)
     ok = np.asarray(res.success)
-    med = lambda v: float(np.median(np.asarray(v)[ok])) if ok.any() else float("nan")  # noqa: E731
+    med = lambda v: float(np.median(np.asarray(v)[ok])) if ok.any() else None  # noqa: E731
     failed_steps = np.asarray(res.failed_step)[~ok]
     return {
         "design": design,
@@ -150,7 +150,7 @@ def cell(design: str, omega_ts: float, seeds: int) -> Dict[str, Any]:
         "mse": med(res.mse),
         "iafv": med(res.iafv),
         "max_abs_error": med(res.max_abs_error),
-        "max_abs_error_worst": float(np.max(np.asarray(res.max_abs_error)[ok])) if ok.any() else float("nan"),
+        "max_abs_error_worst": float(np.max(np.asarray(res.max_abs_error)[ok])) if ok.any() else None,
         "median_failure_time_s": float(np.median(failed_steps) * TS) if len(failed_steps) else None,
         "seconds": time.perf_counter() - start,
     }
@@ -165,7 +165,7 @@ def main(out: str = "docs", seeds: int = 1000, omega_ts: List[float] = OMEGA_TS,
             rows.append(row)
             if progress:
                 print(f"omega Ts = {w:g}, {d}: divergence {row['divergence_rate']:.3f}, "
-                      f"max|e| {row['max_abs_error']:.3g} ({row['seconds']:.1f} s)", flush=True)
+                      f"max|e| {row['max_abs_error']} ({row['seconds']:.1f} s)", flush=True)
     Path(out).mkdir(parents=True, exist_ok=True)
     (Path(out) / "compliance_results.json").write_text(json.dumps(rows, indent=1))
     (Path(out) / "compliance_table.md").write_text(table(rows) + "\n")
@@ -179,7 +179,7 @@ def table(rows: List[Dict[str, Any]]) -> str:
         "|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
-        fmt = (lambda v: f"{v:.3g}") if r["divergence_rate"] < 1.0 else (lambda v: "-")
+        fmt = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
         failed = r["median_failure_time_s"]
         lines.append(
             f"| {r['omega_ts']:g} | {r['stiffness']:.4g} | {max(abs(x) for x in r['deflection_rad']):.3g} | {r['design']} | "
