@@ -246,6 +246,10 @@ macro_rules! plants {
             pub fn predicted_output(&self) -> Option<Vec<f64>> {
                 match self { $(AnyController::$variant(c) => c.memory().estimator.predicted().map(|p| p.as_slice().to_vec()),)* }
             }
+            /// The filtered state the last step's law used (`kalman_state`; `None` otherwise).
+            pub fn filtered_state(&self) -> Option<Vec<f64>> {
+                match self { $(AnyController::$variant(c) => c.memory().estimator.filtered().map(|s| s.as_slice().to_vec()),)* }
+            }
             pub fn user_model(&self) -> Option<(Vec<f64>, Vec<f64>)> {
                 match self { $(AnyController::$variant(c) => c.user_model().cloned(),)* }
             }

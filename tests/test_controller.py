@@ -29,7 +29,7 @@ def test_defaults_are_table_1():
 def test_methods_registry_lists_the_papers_laws_first_and_the_baseline():
     assert list(ditsmpc.METHODS)[:3] == ["ditsmc", "aditsmc", "ditsmpc"]
     assert "ctc" in ditsmpc.METHODS and set(ditsmpc.METHODS["ctc"]) == {"Ts", "tau_max", "dtau_max", "kp", "kd"}
-    assert ditsmpc.ESTIMATORS == ("delay", "ndob", "eso", "kalman")
+    assert ditsmpc.ESTIMATORS == ("delay", "ndob", "eso", "kalman", "kalman_state")
 
 
 def test_presets_differ_only_by_the_documented_deviations():

@@ -96,7 +96,7 @@ def test_estimator_keywords_come_from_the_core():
     assert "observer_bandwidth" not in ditsmpc.METHODS["ctc"]
     cfg = ditsmpc.default_config()
     assert cfg["observer_bandwidth"] is None and cfg["kalman_q"] > 0 and cfg["kalman_r"] > 0 and cfg["kalman_p0"] is None
-    assert set(ditsmpc.ESTIMATORS) == {"delay", "ndob", "eso", "kalman"}
+    assert set(ditsmpc.ESTIMATORS) == {"delay", "ndob", "eso", "kalman", "kalman_state"}
 
 
 @pytest.mark.parametrize("Ts", [0.01, 0.001])
@@ -199,3 +199,113 @@ def test_diagnostics_report_the_observer_poles():
     d = Controller.stable("ditsmpc", estimator="kalman", kalman_q=1e-8, kalman_r=1e-8).diagnostics()
     gain = (1 + math.sqrt(5)) / 2 / ((1 + math.sqrt(5)) / 2 + 1)
     assert all(abs(z - (1 - gain)) < 1e-12 for z in d["observer_poles"])
+
+
+# --- kalman_state: the Kalman filter of the plant's state augmented with a disturbance torque ---
+
+
+def state_loop(c, steps=1000, seed=0, sensor=(1e-4, 1e-3), arm=None):
+    """Steps ``c`` on the nonlinear arm along paper_main's reference with torque and sensor
+    noise; returns per step the true state, the measured state, the torque, the estimate of
+    ``C D`` and the filtered state."""
+    rng = np.random.default_rng(seed)
+    arm = arm or ditsmpc.Arm2()
+    sc = paper_main.replace(duration=steps * 0.01)
+    q_r, dq_r = sc.reference_samples()
+    s = np.r_[q_r[0], dq_r[0]]
+    true, meas, taus, ests, filt = [], [], [], [], []
+    for k in range(steps):
+        m = s + np.r_[sensor[0] * rng.standard_normal(2), sensor[1] * rng.standard_normal(2)]
+        tau = c.step(m, np.r_[q_r[k], dq_r[k]], np.r_[q_r[k + 1], dq_r[k + 1]])
+        true.append(s)
+        meas.append(m)
+        taus.append(tau)
+        ests.append(c.disturbance_estimate)
+        filt.append(c.filtered_state)
+        s = arm.step(s, tau + 0.025 * rng.standard_normal(2), 0.01)
+    return tuple(np.array(x) for x in (true, meas, taus, ests, filt))
+
+
+@pytest.mark.parametrize("p0", [None, 1e-3])
+@pytest.mark.parametrize("law", LAWS)
+def test_kalman_state_equals_an_independent_numpy_filter(law, p0):
+    from scipy.linalg import solve_discrete_are
+
+    qs, qd, r = 2e-12, 3e-3, 1e-8
+    d_init = np.array([1e-4, -2e-4])
+    kw = dict(estimator="kalman_state", model="fixed", q0=[0.0, 1.0], kalman_state_q=qs, kalman_state_qd=qd,
+              kalman_state_r=r, d_init=list(d_init))
+    if p0 is not None:
+        kw["kalman_p0"] = p0
+    c = Controller.stable(law, **kw)
+    diag = c.diagnostics()
+    A, B, C = diag["A"], diag["B"], diag["C"]
+    true, meas, taus, est, filt = state_loop(c)
+    # The augmented model x = [s; D]: s(t+1) = A s + B u + B D, D(t+1) = D, z = s + v.
+    n, m = B.shape
+    F = np.block([[A, B], [np.zeros((m, n)), np.eye(m)]])
+    G = np.r_[B, np.zeros((m, m))]
+    H = np.c_[np.eye(n), np.zeros((n, m))]
+    Q = np.diag(np.r_[np.full(n, qs), np.full(m, qd)])
+    R = r * np.eye(n)
+
+    def gain(Pp):
+        return Pp @ H.T @ np.linalg.inv(H @ Pp @ H.T + R)
+
+    if p0 is None:
+        # Steady state: the prior covariance solving the filter's DARE (scipy's solver).
+        Pp = solve_discrete_are(F.T, H.T, Q, R)
+        K = gain(Pp)
+    else:
+        P = np.diag(np.r_[np.full(n, r), np.full(m, p0)])
+    x = np.r_[meas[0], np.linalg.solve(C @ B, d_init)]
+    assert np.array_equal(est[0], d_init) and np.array_equal(filt[0], meas[0])
+    for t in range(1, len(meas)):
+        x_prior = F @ x + G @ taus[t - 1]
+        if p0 is not None:
+            Pp = F @ P @ F.T + Q
+            K = gain(Pp)
+            P = (np.eye(n + m) - K @ H) @ Pp
+        x = x_prior + K @ (meas[t] - H @ x_prior)
+        cd = C @ B @ x[n:]
+        assert np.max(np.abs(est[t] - cd)) <= 1e-12 * max(1.0, np.max(np.abs(cd))), t
+        assert np.max(np.abs(filt[t] - x[:n])) <= 1e-12 * max(1.0, np.max(np.abs(x[:n]))), t
+
+
+@pytest.mark.parametrize("model", ["fixed", "reference", "measured"])
+def test_kalman_state_filters_sensor_noise(model):
+    # Sensor noise sigma 1e-3 rad on q (and rad/s on q'), the filter told so: the filtered q
+    # is closer to the true q than the measured q is.
+    sigma = 1e-3
+    c = Controller.stable("ditsmpc", model=model, estimator="kalman_state", kalman_state_r=sigma**2)
+    true, meas, taus, est, filt = state_loop(c, sensor=(sigma, sigma))
+    raw = np.var(meas[100:, :2] - true[100:, :2], axis=0)
+    filtered = np.var(filt[100:, :2] - true[100:, :2], axis=0)
+    assert np.all(filtered < 0.5 * raw), (filtered, raw)
+    assert np.all(np.isfinite(taus))
+
+
+def test_kalman_state_without_sensor_noise_tracks_like_the_delay_estimate():
+    # The lumped D as a torque keeps the gravity compensation: without sensor noise the
+    # tracking error stays of the order of the delay estimate's.
+    sc = paper_main.replace(duration=5.0)
+    a = simulate(Controller.stable("ditsmpc"), sc, seed=1)
+    b = simulate(Controller.stable("ditsmpc", estimator="kalman_state"), sc, seed=1)
+    assert np.max(np.abs(b.e[100:])) < 10 * np.max(np.abs(a.e[100:])) + 1e-6
+
+
+@pytest.mark.parametrize("name, value", [("kalman_state_q", 0.0), ("kalman_state_qd", -1.0), ("kalman_state_r", 0.0),
+                                         ("kalman_state_r", math.nan), ("kalman_state_qd", math.inf)])
+def test_non_positive_kalman_state_covariances_are_refused(name, value):
+    with pytest.raises(ditsmpc.ParameterError, match=name):
+        Controller.stable("ditsmpc", estimator="kalman_state", **{name: value})
+
+
+def test_only_kalman_state_filters_the_state():
+    for est in ditsmpc.ESTIMATORS:
+        c = Controller.stable("ditsmpc", estimator=est)
+        assert c.filtered_state is None
+        state_loop(c, steps=3)
+        assert (c.filtered_state is not None) == (est == "kalman_state"), est
+        c.reset()
+        assert c.filtered_state is None

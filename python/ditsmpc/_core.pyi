@@ -78,12 +78,13 @@ Examples
 ESTIMATORS: Tuple[str, ...]
 """The registered disturbance estimators (``Controller(..., estimator=...)``): ``"delay"`` is
 the one-step delay estimate of eq. 15; ``"ndob"``, ``"eso"`` and ``"kalman"`` are the observers
-of docs/OBSERVERS.md.
+of the one-period residual, ``"kalman_state"`` the Kalman filter of the plant's state augmented
+with a disturbance torque (it also filters the state the law uses), docs/OBSERVERS.md.
 
 Examples
 --------
 >>> ditsmpc.ESTIMATORS
-('delay', 'ndob', 'eso', 'kalman')
+('delay', 'ndob', 'eso', 'kalman', 'kalman_state')
 """
 MAX_THREADS: int
 """The largest ``n_threads`` of a batch (rows never depend on the thread count)."""
@@ -641,7 +642,7 @@ class Controller:
         Default ``10000000000.0``. Largest 1-norm condition number of ``C B`` accepted (``ModelError`` beyond).
     estimator : str
         Default ``"delay"``. The disturbance estimator (``ditsmpc.ESTIMATORS``): ``"delay"``
-        (eq. 15), ``"ndob"``, ``"eso"``, ``"kalman"`` (docs/OBSERVERS.md).
+        (eq. 15), ``"ndob"``, ``"eso"``, ``"kalman"``, ``"kalman_state"`` (docs/OBSERVERS.md).
     observer_bandwidth : float
         Default ``None``. Bandwidth ``w`` of ``ndob`` and ``eso`` (rad/s); None: ``0.5 / Ts``.
         At least ``2 / Ts`` is refused (the discrete observer would be unstable).
@@ -653,7 +654,19 @@ class Controller:
         (output units squared), positive.
     kalman_p0 : float
         Default ``None``. ``kalman``'s initial error variance; None: the steady-state filter,
-        a value: the time-varying filter from it.
+        a value: the time-varying filter from it. For ``kalman_state``: the initial variance
+        of the disturbance torque ((N m)^2), the time-varying filter from it; None: with
+        ``model="fixed"`` the steady-state filter, otherwise the time-varying filter from the
+        first model's steady state.
+    kalman_state_q : float
+        Default ``1e-12``. ``kalman_state``'s process noise variance on each entry of the
+        plant's state per step, positive.
+    kalman_state_qd : float
+        Default ``0.01``. ``kalman_state``'s variance of the disturbance torque's random walk
+        per step ((N m)^2), positive.
+    kalman_state_r : float
+        Default ``1e-08``. ``kalman_state``'s measurement noise variance on each entry of the
+        measured state (``q`` in rad^2, ``q'`` in (rad/s)^2), positive.
     output_matrix : array of shape (n_joints, n_states)
         Default ``None``. ``C`` of the output ``y = C s``; None: the link position with the lead ``kappa``.
     N : int
@@ -864,6 +877,11 @@ class Controller:
         """The output ``C A s + C B u(t)`` the last step's model predicted for ``y(t+1)``
         without disturbance, shape ``(n_joints,)``; ``None`` before any step and for a law
         without a linear model (``ctc``)."""
+    @property
+    def filtered_state(self) -> Optional[_Array]:
+        """The filtered state ``s(t|t)`` the last step's law used in place of the measured
+        one, shape ``(n_states,)``: ``estimator="kalman_state"`` only; ``None`` for the other
+        estimators and before any step."""
     def step(self, s: _ArrayLike, r: _ArrayLike, r_next: _ArrayLike) -> _Array:
         """One control step: the torque for the measured state ``s`` and the reference samples
         at ``t`` and ``t + Ts``. Updates the memory (integral ``F``, estimates, previous state

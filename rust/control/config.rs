@@ -92,6 +92,12 @@ pub struct SharedConfig {
     /// `kalman`: variance of the initial estimate; `None`: the steady-state filter from the
     /// first step (its variance the Riccati equation's fixed point).
     pub kalman_p0: Option<f64>,
+    /// `kalman_state`: variance of the process noise on each plant-state entry per step.
+    pub kalman_state_q: f64,
+    /// `kalman_state`: variance of the random walk of the disturbance torque per step (N m)^2.
+    pub kalman_state_qd: f64,
+    /// `kalman_state`: variance of the noise on each measured state entry.
+    pub kalman_state_r: f64,
     /// `C` of the output `y = C s` (`N` rows of `n_states` entries); `None`: the plant's link
     /// position with the lead `kappa`.
     pub output_matrix: Option<Vec<Vec<f64>>>,
@@ -121,6 +127,9 @@ impl Default for SharedConfig {
             kalman_q: 1e-8,
             kalman_r: 1e-8,
             kalman_p0: None,
+            kalman_state_q: 1e-12,
+            kalman_state_qd: 1e-2,
+            kalman_state_r: 1e-8,
             output_matrix: None,
         }
     }
@@ -341,6 +350,9 @@ impl ControllerConfig {
         if let Some(p) = c.kalman_p0 {
             check_positive("kalman_p0", p)?;
         }
+        check_positive("kalman_state_q", c.kalman_state_q)?;
+        check_positive("kalman_state_qd", c.kalman_state_qd)?;
+        check_positive("kalman_state_r", c.kalman_state_r)?;
         Ok(())
     }
 

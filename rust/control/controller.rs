@@ -171,6 +171,7 @@ where
         let d = DiscreteModel::<N, K>::from_flat(a, b);
         let output = c.models.output().project(&d);
         c.models.fix(PreparedModel::new(
+            d,
             output,
             c.config.shared.max_condition,
             &c.law,
@@ -299,7 +300,11 @@ where
             .models
             .held(self.memory.model.as_ref(), self.memory.steps)
         {
-            Some(model) => self.advance::<EXTRA>(s, r, r_next, Some(model))?,
+            Some(model) => {
+                let next = self.advance::<EXTRA>(s, r, r_next, Some(model))?;
+                commit_estimator(&mut self.memory.estimator, &next, model);
+                next
+            }
             None => {
                 let held = self.models.make(
                     &self.plant,
@@ -309,6 +314,7 @@ where
                     self.memory.last_tau.as_ref(),
                 )?;
                 let next = self.advance::<EXTRA>(s, r, r_next, Some(&held.model))?;
+                commit_estimator(&mut self.memory.estimator, &next, &held.model);
                 if self.models.keeps() {
                     self.memory.model = Some(held);
                 }
@@ -333,6 +339,7 @@ where
         } else {
             self.advance::<false>(s, r, r_next, Some(model))?
         };
+        commit_estimator(&mut self.memory.estimator, &next, model);
         Ok(self.commit(next))
     }
 
@@ -601,17 +608,27 @@ where
         Ok(tau)
     }
 
-    /// Moves the memory one step on; returns the step's output.
+    /// Moves the memory one step on (the estimator: `commit_estimator`, before, with the
+    /// step's model); returns the step's output.
     #[inline]
     fn commit(&mut self, next: Next<N, K>) -> StepOutput<N> {
         let mem = &mut self.memory;
         mem.f_prev = next.f;
-        if let Some((estimate, predicted)) = &next.estimate {
-            mem.estimator.commit(estimate, &next.out.tau, predicted);
-        }
         mem.law = next.law;
         mem.steps += 1;
         mem.last_tau = Some(next.out.tau);
         next.out
+    }
+}
+
+/// Moves the estimator on with the step's model (`next` succeeded; nothing without a model).
+#[inline(always)]
+fn commit_estimator<const N: usize, const K: usize>(
+    estimator: &mut AnyEstimator<N, K>,
+    next: &Next<N, K>,
+    model: &PreparedModel<N, K>,
+) {
+    if let Some((estimate, predicted)) = &next.estimate {
+        estimator.commit(estimate, &next.out.tau, predicted, model);
     }
 }

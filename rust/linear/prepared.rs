@@ -4,7 +4,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::discretize::{Dims, Discretize};
+use super::discretize::{Dims, DiscreteModel, Discretize};
 use super::output::{OutputMap, OutputModel};
 use crate::control::law::{AnyLaw, LawData};
 use crate::error::{Error, Result};
@@ -15,6 +15,8 @@ use crate::plant::{FullState, Plant};
 /// delay estimate (eq. 15).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PreparedModel<const N: usize, const K: usize> {
+    /// The discrete model `(A, B)` itself (the state observer `kalman_state` uses it).
+    pub discrete: DiscreteModel<N, K>,
     pub output: OutputModel<N, K>,
     pub cb_inv: SMatrix<f64, N, N>,
     /// 1-norm condition number of `CB`.
@@ -40,7 +42,12 @@ fn rows<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
 impl<const N: usize, const K: usize> PreparedModel<N, K> {
     /// Inverts `CB` (refusing a singular or badly conditioned one, beyond `max_condition`) and
     /// lets the law prepare its part.
-    pub fn new(output: OutputModel<N, K>, max_condition: f64, law: &AnyLaw<N>) -> Result<Self> {
+    pub fn new(
+        discrete: DiscreteModel<N, K>,
+        output: OutputModel<N, K>,
+        max_condition: f64,
+        law: &AnyLaw<N>,
+    ) -> Result<Self> {
         let cb = output.cb;
         if !cb.iter().all(|v| v.is_finite()) {
             return Err(Error::model(
@@ -85,6 +92,7 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
         }
         let law = law.prepare(&cb)?;
         Ok(Self {
+            discrete,
             output,
             cb_inv,
             condition,
@@ -106,6 +114,6 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
         Dims<N, K>: Discretize<N, K>,
     {
         let d = Dims::<N, K>::discretize(&plant.linearization(s, u), ts)?;
-        Self::new(output.project(&d), max_condition, law)
+        Self::new(d, output.project(&d), max_condition, law)
     }
 }

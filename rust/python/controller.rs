@@ -368,6 +368,13 @@ impl PyController {
         self.inner.predicted_output().map(|p| p.into_pyarray(py))
     }
 
+    /// The filtered state `s(t|t)` the last step's law used in place of the measured one
+    /// (`estimator = "kalman_state"`; `None` for the other estimators and before any step).
+    #[getter]
+    fn filtered_state<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.filtered_state().map(|p| p.into_pyarray(py))
+    }
+
     /// One control step: `s` (n_states,) measured, `r` and `r_next` (2 n_joints,) reference
     /// samples; the torque (n_joints,). On error the memory is unchanged.
     fn step<'py>(

@@ -49,6 +49,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
             cd: current,
             innovation: current - self.current,
             state: None,
+            disturbance: SVector::zeros(),
         }
     }
 
@@ -58,6 +59,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Delay<N, K> {
         estimate: &Estimate<N, K>,
         _u: &SVector<f64, N>,
         predicted: &SVector<f64, N>,
+        _model: &crate::linear::PreparedModel<N, K>,
     ) {
         self.previous = self.current;
         self.current = estimate.cd;

@@ -80,6 +80,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Eso<N, K> {
         estimate: &Estimate<N, K>,
         _u: &SVector<f64, N>,
         predicted: &SVector<f64, N>,
+        _model: &crate::linear::PreparedModel<N, K>,
     ) {
         if self.predicted.is_some() {
             self.rate += (estimate.innovation - self.rate * self.ts) * self.rate_gain;

@@ -93,6 +93,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Kalman<N, K> {
         estimate: &Estimate<N, K>,
         _u: &SVector<f64, N>,
         predicted: &SVector<f64, N>,
+        _model: &crate::linear::PreparedModel<N, K>,
     ) {
         if self.steady.is_none() && self.predicted.is_some() {
             self.variance = self.gain() * self.r + self.q;

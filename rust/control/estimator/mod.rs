@@ -10,6 +10,7 @@
 mod delay;
 mod eso;
 mod kalman;
+mod kalman_state;
 mod ndob;
 
 use nalgebra::{Complex, SVector};
@@ -55,6 +56,7 @@ pub(crate) fn from_residual<const N: usize, const K: usize>(
         cd,
         innovation,
         state: None,
+        disturbance: SVector::zeros(),
     }
 }
 
@@ -76,6 +78,9 @@ pub struct Estimate<const N: usize, const K: usize> {
     /// A filtered state for the law to use instead of the measured one, if the estimator
     /// makes one.
     pub state: Option<FullState<N, K>>,
+    /// The estimator's own disturbance estimate carried from `update` to `commit` (the
+    /// torque-like `D` of `kalman_state`; zero for the others).
+    pub disturbance: SVector<f64, N>,
 }
 
 /// A disturbance estimator. A step reads it (`update`, before the law) and, only when the whole
@@ -90,12 +95,14 @@ pub trait Estimator<const N: usize, const K: usize>:
     /// Moves the estimator on: `estimate` is what `update` returned this step (an estimator
     /// that needs more of the step, e.g. a filter's covariance, computes it in `update` and
     /// carries it there), `u` the torque `u(t)` applied, and `predicted = C A s + C B u` the
-    /// output the step's model predicts for `t + 1` without disturbance.
+    /// output the step's model predicts for `t + 1` without disturbance, `model` the step's
+    /// model.
     fn commit(
         &mut self,
         estimate: &Estimate<N, K>,
         u: &SVector<f64, N>,
         predicted: &SVector<f64, N>,
+        model: &PreparedModel<N, K>,
     );
     /// Back to the state right after construction (from the shared keywords, e.g. `d_init`).
     fn reset(&mut self, shared: &SharedConfig);
@@ -112,6 +119,11 @@ pub trait Estimator<const N: usize, const K: usize>:
     /// The output the last committed step's model predicted for the next step without
     /// disturbance, `C A s + C B u` (`None` before any step).
     fn predicted(&self) -> Option<SVector<f64, N>>;
+    /// The filtered state the last committed step's law used, for an estimator that makes
+    /// one (`None` otherwise and before any step).
+    fn filtered(&self) -> Option<FullState<N, K>> {
+        None
+    }
 }
 
 macro_rules! estimators {
@@ -150,8 +162,8 @@ macro_rules! estimators {
                 match self { $(AnyEstimator::$variant(e) => e.update(obs),)* }
             }
             #[inline(always)]
-            pub fn commit(&mut self, estimate: &Estimate<N, K>, u: &SVector<f64, N>, predicted: &SVector<f64, N>) {
-                match self { $(AnyEstimator::$variant(e) => e.commit(estimate, u, predicted),)* }
+            pub fn commit(&mut self, estimate: &Estimate<N, K>, u: &SVector<f64, N>, predicted: &SVector<f64, N>, model: &PreparedModel<N, K>) {
+                match self { $(AnyEstimator::$variant(e) => e.commit(estimate, u, predicted, model),)* }
             }
             pub fn reset(&mut self, shared: &SharedConfig) {
                 match self { $(AnyEstimator::$variant(e) => e.reset(shared),)* }
@@ -176,6 +188,10 @@ macro_rules! estimators {
             pub fn predicted(&self) -> Option<SVector<f64, N>> {
                 match self { $(AnyEstimator::$variant(e) => e.predicted(),)* }
             }
+            /// The filtered state of the last committed step, if the estimator makes one.
+            pub fn filtered(&self) -> Option<FullState<N, K>> {
+                match self { $(AnyEstimator::$variant(e) => e.filtered(),)* }
+            }
             pub fn check(&self, shared: &SharedConfig) -> Result<()> {
                 if self.kind() != shared.estimator {
                     return Err(Error::parameter("memory.estimator", format!(
@@ -193,4 +209,5 @@ estimators! {
     Ndob => "ndob", ndob::Ndob;
     Eso => "eso", eso::Eso;
     Kalman => "kalman", kalman::Kalman;
+    KalmanState => "kalman_state", kalman_state::KalmanState;
 }

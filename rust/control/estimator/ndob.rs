@@ -59,6 +59,7 @@ impl<const N: usize, const K: usize> Estimator<N, K> for Ndob<N, K> {
         estimate: &Estimate<N, K>,
         _u: &SVector<f64, N>,
         predicted: &SVector<f64, N>,
+        _model: &crate::linear::PreparedModel<N, K>,
     ) {
         self.current = estimate.cd;
         self.predicted = Some(*predicted);

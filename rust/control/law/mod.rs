@@ -64,6 +64,9 @@ pub const ALL_SHARED: &[&str] = &[
     "kalman_q",
     "kalman_r",
     "kalman_p0",
+    "kalman_state_q",
+    "kalman_state_qd",
+    "kalman_state_r",
     "output_matrix",
 ];
 
