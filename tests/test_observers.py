@@ -253,19 +253,42 @@ def test_kalman_state_equals_an_independent_numpy_filter(law, p0):
         return Pp @ H.T @ np.linalg.inv(H @ Pp @ H.T + R)
 
     if p0 is None:
-        # Steady state: the prior covariance solving the filter's DARE (scipy's solver).
-        Pp = solve_discrete_are(F.T, H.T, Q, R)
+        # Steady state: the fixed point of the Riccati recursion (iterated here until no entry
+        # moves by more than 8 eps of itself), which must solve the filter's DARE as scipy's
+        # solver does. scipy's own solution is less accurate than that (its residual under the
+        # recursion is ~1e-9 of its smallest entries, ~4e-13 of its largest), hence the
+        # tolerance of that comparison, relative to the largest entry.
+        Pp = np.diag(np.r_[np.full(n, qs), np.full(m, qd)])
+        for _ in range(100_000):
+            K = gain(Pp)
+            nxt = blocks(F @ blocks((np.eye(n + m) - K @ H) @ Pp) @ F.T + Q)
+            done = np.all(np.abs(nxt - Pp) <= 8 * np.finfo(float).eps * np.abs(nxt))
+            Pp = nxt
+            if done:
+                break
+        assert done
+        X = solve_discrete_are(F.T, H.T, Q, R)
+        assert np.max(np.abs(Pp - X)) <= 1e-11 * np.max(np.abs(X))
         K = gain(Pp)
     else:
         P = np.diag(np.r_[np.full(n, r), np.full(m, p0)])
+    def blocks(P):
+        # The filter keeps the diagonal blocks symmetric and P_ds = P_sd' (rust/control/
+        # estimator/kalman_state.rs): the same here.
+        P = P.copy()
+        P[:n, :n] = (P[:n, :n] + P[:n, :n].T) / 2
+        P[n:, n:] = (P[n:, n:] + P[n:, n:].T) / 2
+        P[n:, :n] = P[:n, n:].T
+        return P
+
     x = np.r_[meas[0], np.linalg.solve(C @ B, d_init)]
     assert np.array_equal(est[0], d_init) and np.array_equal(filt[0], meas[0])
     for t in range(1, len(meas)):
         x_prior = F @ x + G @ taus[t - 1]
         if p0 is not None:
-            Pp = F @ P @ F.T + Q
+            Pp = blocks(F @ P @ F.T + Q)
             K = gain(Pp)
-            P = (np.eye(n + m) - K @ H) @ Pp
+            P = blocks((np.eye(n + m) - K @ H) @ Pp)
         x = x_prior + K @ (meas[t] - H @ x_prior)
         cd = C @ B @ x[n:]
         assert np.max(np.abs(est[t] - cd)) <= 1e-12 * max(1.0, np.max(np.abs(cd))), t

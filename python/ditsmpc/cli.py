@@ -43,6 +43,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     st.add_argument("--out", default="docs", help="output folder of the table, results and figures (default: docs)")
     st.add_argument("--seeds", type=int, default=1000)
     st.add_argument("--no-figures", action="store_true")
+    st.add_argument("--robot", choices=["arm2", "puma560"], default="arm2",
+                    help="observers: the 2-DOF arm (default) or the geared PUMA 560 section")
     args = parser.parse_args(argv)
 
     if args.command == "study":
@@ -52,6 +54,11 @@ def main(argv: Optional[List[str]] = None) -> int:
             from ditsmpc import study_observers
 
             start = time.perf_counter()
+            if args.robot == "puma560":
+                obs = study_observers.puma_main(args.out, args.seeds, progress=True)
+                print(study_observers.table(obs))
+                print(f"wrote {args.out}/observers_puma_table.md, observers_puma_results.json in {time.perf_counter() - start:.1f} s")
+                return 0
             obs = study_observers.main(args.out, args.seeds, args.estimate_seeds, progress=True, with_figures=not args.no_figures)
             print(study_observers.table(obs))
             print(f"wrote {args.out}/observers_table.md, observers_results.json in {time.perf_counter() - start:.1f} s")

@@ -177,6 +177,85 @@ def main(out: str = "docs", seeds: int = 1000, estimate_seeds: int = 20, progres
     return rows
 
 
+#: The PUMA 560 section: the geared arm and point-to-point reference of ``study_serial``
+#: (docs/MULTI_DOF.md), the laws that track it under the stable preset, the classes below.
+PUMA_LAWS = ("aditsmc", "ditsmpc")
+PUMA_CLASSES: Dict[str, str] = {
+    "noise": "study_serial's white torque noise only (sigma = 0.1 N m on every joint)",
+    "sensor": "assumption: sensor noise N(0, (1e-4 rad)^2) on q and N(0, (1e-3 rad/s)^2) on q' besides the torque noise",
+    "constant": "assumption: constant torque U(-5, 5) N m per joint",
+    "sinusoid": "assumption: per joint A sin(w t + phi), A ~ U(1, 5) N m, w ~ U(1, 10) rad/s, phi ~ U(0, 2 pi)",
+    "step": "assumption: per joint a torque step U(-5, 5) N m at t ~ U(2.5, 4) s",
+}
+
+
+def puma_scenario(kind: str, draw: int) -> Scenario:
+    """The PUMA scenario of class ``kind`` for disturbance draw ``draw``
+    (``numpy.random.default_rng([100 + class index, draw])``)."""
+    from ditsmpc import study_serial
+
+    rng = np.random.default_rng([100 + list(PUMA_CLASSES).index(kind), draw])
+    base = study_serial.scenario(study_serial.references("puma560")["point-to-point"]).replace(
+        name=f"observers_puma_{kind}", sources=(("class", PUMA_CLASSES[kind]),))
+    n = 6
+    if kind == "noise":
+        return base
+    if kind == "sensor":
+        return base.replace(sensor_noise_q=1e-4, sensor_noise_dq=1e-3)
+    if kind == "constant":
+        return base.replace(constant_disturbance=tuple(rng.uniform(-5, 5, n)))
+    if kind == "sinusoid":
+        return base.replace(sinusoidal_disturbances=tuple(
+            Disturbance(j, float(rng.uniform(1, 5)), float(rng.uniform(1, 10)), float(rng.uniform(0, 2 * math.pi))) for j in range(n)))
+    if kind == "step":
+        return base.replace(step_disturbances=tuple(
+            StepDisturbance(j, float(rng.uniform(-5, 5)), float(rng.uniform(2.5, 4))) for j in range(n)))
+    raise ValueError(kind)
+
+
+def puma(seeds: int = 1000, noise_seeds: int = 20, progress: bool = True) -> List[Dict[str, Any]]:
+    """The PUMA 560 rows: per cell ``seeds`` runs; the noise classes as ``seeds`` noise seeds,
+    the deterministic ones as ``seeds / noise_seeds`` disturbance draws x ``noise_seeds`` noise
+    seeds (draw ``i`` uses noise seeds ``i * noise_seeds ...``), each draw one ``monte_carlo``."""
+    from ditsmpc import study_serial
+
+    arm = study_serial.robot("puma560")
+    rows: List[Dict[str, Any]] = []
+    start = time.perf_counter()
+    for kind in PUMA_CLASSES:
+        for law in PUMA_LAWS:
+            for est in ditsmpc.ESTIMATORS:
+                c = Controller.stable(law, plant=arm, estimator=est)
+                if kind in ("noise", "sensor"):
+                    parts = [monte_carlo(c, puma_scenario(kind, 0), seeds, progress=False)]
+                else:
+                    draws = max(1, seeds // noise_seeds)
+                    parts = [monte_carlo(c, puma_scenario(kind, i), list(range(i * noise_seeds, (i + 1) * noise_seeds)),
+                                         progress=False) for i in range(draws)]
+                m = {k: np.concatenate([np.asarray(getattr(p, k)) for p in parts])
+                     for k in ("mse", "iafv", "max_abs_error", "success")}
+                m["success"] = m["success"].astype(bool)
+                row: Dict[str, Any] = {"robot": "puma560", "class": kind, "law": law, "estimator": est,
+                                       "seeds": int(len(m["mse"])), "divergence_rate": float(1.0 - np.mean(m["success"]))}
+                for metric in ("mse", "iafv", "max_abs_error"):
+                    row[metric] = summary(m[metric], m["success"])
+                rows.append(row)
+                if progress:
+                    print(f"[{time.perf_counter() - start:7.1f} s] puma {kind:9s} {law:8s} {est:12s} "
+                          f"MSE {row['mse']['median']:.3e} IAFV {row['iafv']['median']:.3e} div {row['divergence_rate']:.3f}",
+                          flush=True)
+    return rows
+
+
+def puma_main(out: str = "docs", seeds: int = 1000, progress: bool = True) -> List[Dict[str, Any]]:
+    rows = puma(seeds, progress=progress)
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "observers_puma_results.json").write_text(json.dumps(rows, indent=1))
+    (folder / "observers_puma_table.md").write_text(table(rows))
+    return rows
+
+
 def _fmt(s: Dict[str, float]) -> str:
     return f"{s['median']:.3g} [{s['p5']:.3g}, {s['p95']:.3g}]"
 
@@ -220,7 +299,7 @@ def figures(rows: List[Dict[str, Any]], folder: Path) -> None:
     fig, axes = plt.subplots(len(kinds), 1, figsize=(9, 2.0 * len(kinds)), constrained_layout=True, sharex=True)
     for ax, kind in zip(axes, kinds):
         sc = scenario(kind, 0)
-        for est, color in zip(ests, ("k", "C0", "C1", "C2")):
+        for est, color in zip(ests, ("k", "C0", "C1", "C2", "C3")):
             try:
                 t, truth, estimate = replay("ditsmpc", est, sc, 0)
             except ditsmpc.ParameterError:

@@ -103,6 +103,11 @@ fn row_vec<const N: usize, const K: usize>(m: &Row<N, K>, x: &FullState<N, K>) -
     acc
 }
 
+/// `(P + P') / 2` of a block matrix.
+fn symmetric<const N: usize, const K: usize>(p: &Sq<N, K>) -> Sq<N, K> {
+    std::array::from_fn(|i| std::array::from_fn(|j| (p[i][j] + p[j][i].transpose()) * 0.5))
+}
+
 fn get<const N: usize, const K: usize>(m: &Sq<N, K>, i: usize, j: usize) -> f64 {
     m[i / N][j / N][(i % N, j % N)]
 }
@@ -174,9 +179,11 @@ impl<const N: usize, const K: usize> Filter<N, K> {
         })
     }
 
-    /// The posterior covariance `(I - K H) P(t|t-1)`.
+    /// The posterior covariance `(I - K H) P(t|t-1)`, its diagonal blocks made symmetric
+    /// (`(P + P') / 2`; the state-disturbance block is kept as `P_sd`, `P_ds = P_sd'`): the
+    /// plain form lets rounding's antisymmetric part grow when `A` has an unstable mode.
     fn posterior(&self) -> (Sq<N, K>, Col<N, K>, M<N>) {
-        let pss = std::array::from_fn(|i| {
+        let pss: Sq<N, K> = std::array::from_fn(|i| {
             std::array::from_fn(|j| {
                 let mut acc = self.pss[i][j];
                 for k in 0..K {
@@ -196,7 +203,7 @@ impl<const N: usize, const K: usize> Filter<N, K> {
         for k in 0..K {
             pdd -= self.kd[k] * self.psd[k];
         }
-        (pss, psd, pdd)
+        (symmetric(&pss), psd, (pdd + pdd.transpose()) * 0.5)
     }
 
     /// The prior of the next step from a posterior: `F P F' + Q`, and its gain.
@@ -238,38 +245,44 @@ impl<const N: usize, const K: usize> Filter<N, K> {
                 next[i][j] = acc;
             }
         }
-        Self::with_gain(next, y, pdd + M::<N>::identity() * qd, r)
+        Self::with_gain(symmetric(&next), y, pdd + M::<N>::identity() * qd, r)
     }
 
     /// The steady-state prior and gain of model `d`: the Riccati recursion iterated from the
-    /// prior `blockdiag(qs I, qd I)` until it stops changing (to rounding).
+    /// prior `blockdiag(qs I, qd I)` until no entry changes by more than `8 eps` of itself, or
+    /// the change, below `1e-12`, stops shrinking (about 1,000-2,500 iterations on the 2-DOF
+    /// arm).
     pub fn steady(d: &DiscreteModel<N, K>, qs: f64, qd: f64, r: f64) -> Option<Self> {
         let mut pss = zeros_sq::<N, K>();
         for (i, row) in pss.iter_mut().enumerate() {
             row[i] = M::<N>::identity() * qs;
         }
         let mut f = Self::with_gain(pss, [M::<N>::zeros(); K], M::<N>::identity() * qd, r)?;
+        let mut last = f64::INFINITY;
         for _ in 0..MAX_RICCATI_ITERATIONS {
             let next = Self::predict(f.posterior(), d, qs, qd, r)?;
-            let scale = next
-                .pss
-                .iter()
-                .flatten()
-                .chain(next.psd.iter())
-                .map(|m| m.amax())
-                .fold(next.pdd.amax(), f64::max);
+            // The largest change of an entry relative to itself.
+            let moved = |a: &M<N>, b: &M<N>| {
+                a.iter().zip(b.iter()).fold(0.0f64, |m, (x, y)| {
+                    let dx = (x - y).abs();
+                    m.max(if dx == 0.0 { 0.0 } else { dx / x.abs() })
+                })
+            };
             let change = next
                 .pss
                 .iter()
                 .flatten()
                 .zip(f.pss.iter().flatten())
                 .chain(next.psd.iter().zip(f.psd.iter()))
-                .map(|(a, b)| (a - b).amax())
-                .fold((next.pdd - f.pdd).amax(), f64::max);
+                .map(|(a, b)| moved(a, b))
+                .fold(moved(&next.pdd, &f.pdd), f64::max);
             f = next;
-            if change <= 4.0 * f64::EPSILON * scale {
+            // Converged: no entry moved by more than 8 eps of itself, or, below 1e-12, the
+            // change stopped shrinking (rounding decides the last bits).
+            if change <= 8.0 * f64::EPSILON || (change <= 1e-12 && change >= last) {
                 break;
             }
+            last = change;
         }
         Some(f)
     }
@@ -492,5 +505,35 @@ mod line {
             return Err(D::Error::custom(format!("expected {K} blocks, got {}", v.len())));
         }
         Ok(std::array::from_fn(|i| v[i]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linear::{Dims, Discretize};
+    use crate::plant::{Arm2, Plant};
+
+    /// The steady-state prior is a fixed point of the Riccati recursion (to rounding), on the
+    /// arm's model at an unstable equilibrium (the upright second link).
+    #[test]
+    fn the_steady_prior_is_a_fixed_point_of_the_recursion() {
+        let arm = Arm2::default();
+        let q = SVector::<f64, 2>::new(0.0, 1.0);
+        let (s, u) = arm.equilibrium(&q);
+        let d = Dims::<2, 2>::discretize(&arm.linearization(&s, &u), 0.01).unwrap();
+        for (qs, qd, r) in [(1e-12, 1e-2, 1e-8), (1e-10, 1e-6, 1e-6), (1e-8, 1.0, 1e-10)] {
+            let f = Filter::steady(&d, qs, qd, r).unwrap();
+            let g = Filter::predict(f.posterior(), &d, qs, qd, r).unwrap();
+            let scale = f.pss.iter().flatten().map(|m| m.amax()).fold(f.pdd.amax(), f64::max);
+            let change = f
+                .pss
+                .iter()
+                .flatten()
+                .zip(g.pss.iter().flatten())
+                .map(|(a, b)| (a - b).amax())
+                .fold((f.pdd - g.pdd).amax(), f64::max);
+            assert!(change <= 1e-13 * scale, "{qs} {qd} {r}: {change} vs {scale}");
+        }
     }
 }
