@@ -252,12 +252,22 @@ def test_kalman_state_equals_an_independent_numpy_filter(law, p0):
     def gain(Pp):
         return Pp @ H.T @ np.linalg.inv(H @ Pp @ H.T + R)
 
+    def blocks(P):
+        # The filter keeps the diagonal blocks symmetric and P_ds = P_sd' (rust/control/
+        # estimator/kalman_state.rs): the same here.
+        P = P.copy()
+        P[:n, :n] = (P[:n, :n] + P[:n, :n].T) / 2
+        P[n:, n:] = (P[n:, n:] + P[n:, n:].T) / 2
+        P[n:, :n] = P[:n, n:].T
+        return P
+
     if p0 is None:
         # Steady state: the fixed point of the Riccati recursion (iterated here until no entry
         # moves by more than 8 eps of itself), which must solve the filter's DARE as scipy's
         # solver does. scipy's own solution is less accurate than that (its residual under the
-        # recursion is ~1e-9 of its smallest entries, ~4e-13 of its largest), hence the
-        # tolerance of that comparison, relative to the largest entry.
+        # recursion is ~1e-9 of its smallest entries, ~4e-13 of its largest; it differs from
+        # the fixed point by ~1.5e-11 of the largest entry here), hence the tolerance of that
+        # comparison, relative to the largest entry.
         Pp = np.diag(np.r_[np.full(n, qs), np.full(m, qd)])
         for _ in range(100_000):
             K = gain(Pp)
@@ -268,19 +278,10 @@ def test_kalman_state_equals_an_independent_numpy_filter(law, p0):
                 break
         assert done
         X = solve_discrete_are(F.T, H.T, Q, R)
-        assert np.max(np.abs(Pp - X)) <= 1e-11 * np.max(np.abs(X))
+        assert np.max(np.abs(Pp - X)) <= 1e-10 * np.max(np.abs(X))
         K = gain(Pp)
     else:
         P = np.diag(np.r_[np.full(n, r), np.full(m, p0)])
-    def blocks(P):
-        # The filter keeps the diagonal blocks symmetric and P_ds = P_sd' (rust/control/
-        # estimator/kalman_state.rs): the same here.
-        P = P.copy()
-        P[:n, :n] = (P[:n, :n] + P[:n, :n].T) / 2
-        P[n:, n:] = (P[n:, n:] + P[n:, n:].T) / 2
-        P[n:, :n] = P[:n, n:].T
-        return P
-
     x = np.r_[meas[0], np.linalg.solve(C @ B, d_init)]
     assert np.array_equal(est[0], d_init) and np.array_equal(filt[0], meas[0])
     for t in range(1, len(meas)):
