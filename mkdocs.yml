@@ -113,6 +113,7 @@ nav:
       - Multi-DOF study, full table: multi_dof_table.md
       - Disturbance observers: OBSERVERS.md
       - Disturbance observers, full table: observers_table.md
+      - Disturbance observers, PUMA 560 table: observers_puma_table.md
       - Constrained DITSMPC: CONSTRAINTS.md
       - Constrained DITSMPC, full table: constraints_table.md
       - The study store: STORE.md

@@ -25,6 +25,8 @@
 //! Matrices are kept in `N x N` blocks (stable Rust cannot name `NK + N`): `Sq` is `NK x NK`,
 //! `Col` is `NK x N` (block rows), `Row` is `N x NK` (block columns).
 
+#![allow(clippy::needless_range_loop)] // the block formulas index blocks by (row, column)
+
 use nalgebra::{Complex, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
