@@ -131,6 +131,7 @@ ALTERNATIVES = {
     "lambda1": 0.9, "lambda2": 1.1, "alpha": 0.6, "Ts": 0.005, "kappa": 0.03, "integral_scale": 0.02,
     "tau_max": [500.0, 400.0], "d_init": [0.001, -0.001], "f_init": [0.0, 0.001], "max_condition": 1e9,
     "estimator": "eso", "observer_bandwidth": 40.0, "kalman_q": 2e-8, "kalman_r": 3e-8, "kalman_p0": 1e-6,
+    "kalman_state_q": 2e-12, "kalman_state_qd": 3e-3, "kalman_state_r": 4e-8,
     "output_matrix": [[1.0, 0.0, 0.03, 0.0], [0.0, 1.0, 0.0, 0.03]],
     "beta": 0.05, "switching": "reaching", "reach_rate": 5.0, "reach_gain": 2e-3, "varsigma": 50.0,
     "Y": 100.0, "N": 5, "kp": 80.0, "kd": 15.0,
