@@ -84,6 +84,13 @@ fn main() -> ditsmpc::Result<()> {
     let max_iter = iterations.iter().copied().max().unwrap_or(0);
     let mean_iter = iterations.iter().sum::<usize>() as f64 / calls as f64;
     let cap = iteration_cap(m);
+    // Iterations of the calls that reached the optimum (the cut ones stop at the cap).
+    let mut solved: Vec<usize> = iterations
+        .iter()
+        .copied()
+        .filter(|&i| i < cap)
+        .collect();
+    solved.sort_unstable();
     println!("active set, {calls} calls, 2 joints, N = Nc = 10 ({m} variables), H^-1 recomputed each call");
     println!(
         "  p50 {:.3} us  p99 {:.3} us  p99.9 {:.3} us  max {:.3} us",
@@ -96,6 +103,16 @@ fn main() -> ditsmpc::Result<()> {
         "  iterations: mean {mean_iter:.2}, max {max_iter}, cap {cap}; calls without iteration: {}; calls cut by the cap (feasible, not optimal): {capped}",
         setup.len()
     );
+    if !solved.is_empty() {
+        let q = |f: f64| solved[((solved.len() - 1) as f64 * f).round() as usize];
+        println!(
+            "  iterations of the calls below the cap: p50 {}, p99 {}, p99.9 {}, max {}",
+            q(0.5),
+            q(0.99),
+            q(0.999),
+            solved[solved.len() - 1]
+        );
+    }
     if !per_iter.is_empty() {
         let setup_p999 = if setup.is_empty() {
             0.0

@@ -2,8 +2,11 @@
 //! Optimization, ch. 16.5) for a strictly convex `H`, solving each equality-constrained
 //! subproblem on the working set `W` by the Schur complement `S = A_W H^-1 A_W^T` and its
 //! Cholesky factor. Adding a constraint appends one row to the factor (`O(|W|^2)`); removing one
-//! recomputes the rows after it. Every buffer is sized at construction: `solve` allocates
-//! nothing.
+//! recomputes the rows after it. Row `k` of the factor depends only on the entries `0..=k`, so a
+//! working set in row order has the factor computed from scratch in that order, bit for bit.
+//! After an optimal solve the (row-ordered) factor is kept: the next solve on the same `H^-1`
+//! (`Problem::same_hinv`, a fixed model) whose warm start is that working set reuses it without
+//! any factorization. Every buffer is sized at construction: `solve` allocates nothing.
 //!
 //! Exactness: the iterate stays feasible (it starts at a feasible point and every step stops at
 //! the first blocking constraint), so a run cut by the iteration cap still returns a point that
@@ -29,9 +32,11 @@ pub enum Status {
 }
 
 /// The iteration cap for `m` variables: each iteration adds or drops one constraint, and at
-/// most `m` independent ones are active at a time.
+/// most `m` independent ones are active at a time. Measured, not proven (docs/CONSTRAINTS.md):
+/// over 10^5 random instances with 20 variables the runs that reach the optimum took at most
+/// 144 iterations (p99.9 89); `8 m + 10` = 170 for 20 variables.
 pub fn iteration_cap(m: usize) -> usize {
-    3 * m + 10
+    8 * m + 10
 }
 
 /// An entry of the working set: a row and the side of it that holds with equality
@@ -55,12 +60,18 @@ pub struct ActiveSet {
     skip: Vec<bool>,
     /// Column `k`: `H^-1 a_k` of working entry `k` (signed by its side).
     hia: Vec<f64>,
-    /// Lower-triangular Cholesky factor of `S`, row `k` at `k * m_cap`.
+    /// Lower-triangular Cholesky factor `L` of `S`, row `k` at `k * m_cap`.
     chol: Vec<f64>,
+    /// The same factor by columns: `L[j, k]` at `k * m_cap + j` (`j >= k`), for the backward
+    /// substitution.
+    cholt: Vec<f64>,
     tmp: Vec<f64>,
     rhs: Vec<f64>,
     lam: Vec<f64>,
     iterations: usize,
+    /// `(m, rows)` of the last solve when it ended optimal: `work`, `hia`, `chol` then hold the
+    /// factor of its final working set (`prev`), reusable on the same `H^-1`.
+    factored: Option<(usize, usize)>,
 }
 
 impl ActiveSet {
@@ -79,10 +90,12 @@ impl ActiveSet {
             skip: vec![false; rows_cap],
             hia: vec![0.0; m_cap * m_cap],
             chol: vec![0.0; m_cap * m_cap],
+            cholt: vec![0.0; m_cap * m_cap],
             tmp: vec![0.0; m_cap],
             rhs: vec![0.0; m_cap],
             lam: vec![0.0; m_cap],
             iterations: 0,
+            factored: None,
         }
     }
 
@@ -108,6 +121,7 @@ impl ActiveSet {
     /// Forgets the warm start.
     pub fn forget(&mut self) {
         self.prev.clear();
+        self.factored = None;
     }
 
     #[inline]
@@ -128,17 +142,22 @@ impl ActiveSet {
     /// if its row depends on the working set's.
     fn push(&mut self, p: &Problem, e: Entry) -> bool {
         let (m, mc, w) = (p.m, self.m_cap, self.work.len());
-        if w >= mc {
+        // `m` independent rows fix the point: any further row depends on them.
+        if w >= m {
             return false;
         }
         let r = p.rows[e.0];
         let col = &mut self.hia[w * mc..w * mc + m];
-        for (t, c) in col.iter_mut().enumerate() {
-            let mut v = p.hinv[r.i * m + t];
-            if r.j != NONE {
-                v -= p.hinv[r.j * m + t];
+        let hi = &p.hinv[r.i * m..r.i * m + m];
+        if r.j == NONE {
+            for (c, &a) in col.iter_mut().zip(hi) {
+                *c = e.1 * a;
             }
-            *c = e.1 * v;
+        } else {
+            let hj = &p.hinv[r.j * m..r.j * m + m];
+            for ((c, &a), &b) in col.iter_mut().zip(hi).zip(hj) {
+                *c = e.1 * (a - b);
+            }
         }
         let col = &self.hia[w * mc..w * mc + m];
         let spp = e.1 * r.dot(col);
@@ -146,8 +165,8 @@ impl ActiveSet {
         for k in 0..w {
             let mut v = Self::signed_dot(p, self.work[k], col);
             let row = &self.chol[k * mc..k * mc + k];
-            for (j, l) in row.iter().enumerate() {
-                v -= l * self.tmp[j];
+            for (l, t) in row.iter().zip(&self.tmp[..k]) {
+                v -= l * t;
             }
             v /= self.chol[k * mc + k];
             self.tmp[k] = v;
@@ -157,8 +176,13 @@ impl ActiveSet {
         if !d2.is_finite() || !spp.is_finite() || d2 <= 1e-13 * spp {
             return false;
         }
+        let diag = d2.sqrt();
         self.chol[w * mc..w * mc + w].copy_from_slice(&self.tmp[..w]);
-        self.chol[w * mc + w] = d2.sqrt();
+        self.chol[w * mc + w] = diag;
+        for (k, &v) in self.tmp[..w].iter().enumerate() {
+            self.cholt[k * mc + w] = v;
+        }
+        self.cholt[w * mc + w] = diag;
         self.work.push(e);
         self.in_w[e.0] = true;
         true
@@ -192,17 +216,19 @@ impl ActiveSet {
         }
         for k in 0..w {
             let mut v = self.rhs[k];
-            for j in 0..k {
-                v -= self.chol[k * mc + j] * self.tmp[j];
+            let row = &self.chol[k * mc..k * mc + k];
+            for (l, t) in row.iter().zip(&self.tmp[..k]) {
+                v -= l * t;
             }
             self.tmp[k] = v / self.chol[k * mc + k];
         }
         for k in (0..w).rev() {
             let mut v = self.tmp[k];
-            for j in k + 1..w {
-                v -= self.chol[j * mc + k] * self.lam[j];
+            let col = &self.cholt[k * mc + k + 1..k * mc + w];
+            for (l, x) in col.iter().zip(&self.lam[k + 1..w]) {
+                v -= l * x;
             }
-            self.lam[k] = v / self.chol[k * mc + k];
+            self.lam[k] = v / self.cholt[k * mc + k];
         }
         self.zw[..m].copy_from_slice(p.z0);
         for k in 0..w {
@@ -225,17 +251,19 @@ impl ActiveSet {
         }
         for k in 0..w {
             let mut v = self.rhs[k];
-            for j in 0..k {
-                v -= self.chol[k * mc + j] * self.tmp[j];
+            let row = &self.chol[k * mc..k * mc + k];
+            for (l, t) in row.iter().zip(&self.tmp[..k]) {
+                v -= l * t;
             }
             self.tmp[k] = v / self.chol[k * mc + k];
         }
         for k in (0..w).rev() {
             let mut v = self.tmp[k];
-            for j in k + 1..w {
-                v -= self.chol[j * mc + k] * self.rhs[j];
+            let col = &self.cholt[k * mc + k + 1..k * mc + w];
+            for (l, x) in col.iter().zip(&self.rhs[k + 1..w]) {
+                v -= l * x;
             }
-            self.rhs[k] = v / self.chol[k * mc + k];
+            self.rhs[k] = v / self.cholt[k * mc + k];
         }
         for k in 0..w {
             let dl = self.rhs[k];
@@ -261,36 +289,54 @@ impl ActiveSet {
     /// Solves `p`; the solution is `solution(p.m)`. `warm`: try the previous working set first.
     pub fn solve(&mut self, p: &Problem, warm: bool) -> Status {
         let m = p.m;
-        assert!(m <= self.m_cap && p.rows.len() <= self.rows_cap);
+        let nr = p.rows.len();
+        assert!(m <= self.m_cap && nr <= self.rows_cap);
         self.iterations = 0;
-        self.clear(p.rows.len());
+        // The factor of the previous optimal working set, if this problem has the same `H^-1`.
+        let reuse = warm && p.same_hinv && self.factored == Some((m, nr));
+        self.factored = None;
+        self.in_w[..nr].iter_mut().for_each(|b| *b = false);
+        self.skip[..nr].iter_mut().for_each(|b| *b = false);
         // The unconstrained minimizer, if it is feasible.
         if self.feasible_outside(p, p.z0) {
             self.x[..m].copy_from_slice(p.z0);
+            self.work.clear();
             self.prev.clear();
             return Status::Unconstrained;
         }
         let mut started = false;
-        if warm && !self.prev.is_empty() {
-            for t in 0..self.prev.len() {
-                let e = self.prev[t];
-                let ok = e.0 < p.rows.len() && Self::bound(p, e).is_finite() && self.push(p, e);
-                if !ok {
-                    break;
-                }
+        if reuse && self.work.iter().all(|&e| Self::bound(p, e).is_finite()) {
+            // `work == prev`, factored on this `H^-1`: what the pushes below would compute.
+            for t in 0..self.work.len() {
+                self.in_w[self.work[t].0] = true;
             }
-            if self.work.len() == self.prev.len() {
-                self.eqp(p);
-                let zw = std::mem::take(&mut self.zw);
-                started = self.feasible_outside(p, &zw[..m]);
-                self.zw = zw;
-                if started {
-                    self.x[..m].copy_from_slice(&self.zw[..m]);
+        } else {
+            self.work.clear();
+            if warm {
+                for t in 0..self.prev.len() {
+                    let e = self.prev[t];
+                    let ok = e.0 < nr && Self::bound(p, e).is_finite() && self.push(p, e);
+                    if !ok {
+                        break;
+                    }
                 }
             }
         }
+        if warm && !self.prev.is_empty() && self.work.len() == self.prev.len() {
+            self.eqp(p);
+            let zw = std::mem::take(&mut self.zw);
+            started = self.feasible_outside(p, &zw[..m]);
+            self.zw = zw;
+            if started {
+                self.x[..m].copy_from_slice(&self.zw[..m]);
+            }
+        }
+        // `zw`, `lam` hold the subproblem's solution on the working set as it is.
+        let mut fresh = started;
+        // Whether the last step added a row without moving.
+        let mut degenerate = false;
         if !started {
-            self.clear(p.rows.len());
+            self.clear(nr);
             self.x[..m].copy_from_slice(p.feasible);
             for (r, row) in p.rows.iter().enumerate() {
                 if row.is_equality() && row.hi.is_finite() {
@@ -303,17 +349,25 @@ impl ActiveSet {
         let mut status = Status::IterationCap;
         while self.iterations < cap {
             self.iterations += 1;
-            self.eqp(p);
+            if !fresh {
+                self.eqp(p);
+            }
+            fresh = false;
             for t in 0..m {
                 self.d[t] = self.zw[t] - self.x[t];
             }
             let mut alpha = 1.0;
             let mut block = None;
             // A row that depends on the working set's has `a d = 0` exactly (`A_W d = 0`):
-            // a rounding-sized `a d` is no blocking direction.
-            let dn = 1e-12 * self.d[..m].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            // a rounding-sized `a d` is no blocking direction. With `m` working rows the
+            // iterate is their vertex, `d = 0` exactly: no row blocks.
+            // A step below rounding of the iterate (`zw` is already the iterate) moves nothing.
+            let dmax = self.d[..m].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let xmax = self.x[..m].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let dn = 1e-12 * dmax;
+            let full = self.work.len() >= m || dmax <= 1e-14 * xmax;
             for (r, row) in p.rows.iter().enumerate() {
-                if self.in_w[r] || self.skip[r] {
+                if full || self.in_w[r] || self.skip[r] {
                     continue;
                 }
                 let ad = row.dot(&self.d[..m]);
@@ -338,18 +392,25 @@ impl ActiveSet {
                 // A dependent row holds wherever the working rows do (the iterate and the
                 // subproblem's solution): it blocks only by rounding, skip it.
                 if !self.push(p, e) {
+                    // The working set is unchanged, and so is its subproblem's solution.
                     self.skip[e.0] = true;
+                    fresh = true;
                     continue;
                 }
                 for t in 0..m {
                     self.x[t] += alpha * self.d[t];
                 }
+                degenerate = alpha == 0.0;
                 self.skip[..p.rows.len()]
                     .iter_mut()
                     .for_each(|b| *b = false);
                 continue;
             }
             self.x[..m].copy_from_slice(&self.zw[..m]);
+            // Drop the most negative multiplier; after a step of length zero (a degenerate
+            // vertex, where that rule can cycle) the first negative one in row order (Bland's
+            // rule).
+            let bland = degenerate;
             let mut worst = None;
             let mut most = lam_tol;
             for k in 0..self.work.len() {
@@ -359,6 +420,9 @@ impl ActiveSet {
                 if self.lam[k] < most {
                     most = self.lam[k];
                     worst = Some(k);
+                    if bland {
+                        break;
+                    }
                 }
             }
             match worst {
@@ -376,18 +440,22 @@ impl ActiveSet {
         }
         if status == Status::Optimal {
             status = self.canonical(p, lam_tol);
+            if status == Status::Optimal {
+                self.factored = Some((m, nr));
+            }
         }
         self.prev.clear();
         self.prev.extend_from_slice(&self.work);
         status
     }
 
-    /// The final working set in row order, solved from scratch, and the KKT check; on failure
-    /// the feasible iterate stays.
+    /// The final working set in row order, solved from scratch if it was not already in that
+    /// order (the loop ends right after the subproblem on the final working set: `zw`, `lam`
+    /// are its solution), and the KKT check; on failure the feasible iterate stays.
     fn canonical(&mut self, p: &Problem, lam_tol: f64) -> Status {
         let m = p.m;
-        // A working set already in row order was factored in that order from scratch (a warm
-        // start kept unchanged): the factor is the canonical one, bit for bit.
+        // A working set in row order has the factor computed from scratch in that order, bit
+        // for bit (row `k` depends only on the entries `0..=k`).
         if !self.work.is_sorted_by_key(|e| e.0) {
             let mut sorted = std::mem::take(&mut self.scratch);
             sorted.clear();
@@ -402,8 +470,8 @@ impl ActiveSet {
             if !ok {
                 return Status::Fallback;
             }
+            self.eqp(p);
         }
-        self.eqp(p);
         for _ in 0..2 {
             self.refine(p);
         }

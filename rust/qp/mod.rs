@@ -61,4 +61,7 @@ pub struct Problem<'a> {
     pub feasible: &'a [f64],
     /// Scale of the gradient (`|g| + |H z0|`): multipliers below `-1e-12` of it count as negative.
     pub grad_scale: f64,
+    /// `hinv` and the rows' pattern (`i`, `j`) are those of the previous solve (only `z0`, the
+    /// bounds and `feasible` changed): the solver may reuse its factorization.
+    pub same_hinv: bool,
 }

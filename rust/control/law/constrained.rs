@@ -224,7 +224,8 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
         tau_prev: &SVector<f64, N>,
     ) -> Result<(SVector<f64, N>, [bool; N])> {
         let p = cb * self.lambda1;
-        if self.cached != Some(p) {
+        let same_hinv = self.cached == Some(p);
+        if !same_hinv {
             self.factor(&p)?;
         }
         let (nc, m) = (self.nc, N * self.nc);
@@ -235,12 +236,12 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
                 self.g[k * N + i] = self.wh[k] * pth[i] + self.wg[k] * ptg[i];
             }
         }
-        for r in 0..m {
-            let mut v = 0.0;
-            for c in 0..m {
-                v -= self.hinv[c * m + r] * self.g[c];
+        // `z0 = -H^-1 g` column by column (each entry summed in the same order as row by row).
+        self.z0.iter_mut().for_each(|v| *v = 0.0);
+        for (col, &gc) in self.hinv.chunks_exact(m).zip(&self.g) {
+            for (v, &h) in self.z0.iter_mut().zip(col) {
+                *v -= h * gc;
             }
-            self.z0[r] = v;
         }
         let (t, d) = (&self.tau_max, &self.dtau_max);
         // The rule for disjoint boxes: the rate limit is measured from the admissible torque
@@ -285,6 +286,7 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
             rows: &self.rows,
             feasible: &self.feasible,
             grad_scale: gmax + self.hess_norm * zmax,
+            same_hinv,
         };
         let mut freeze = [false; N];
         self.report.active.clear();
