@@ -33,8 +33,8 @@ pub enum Status {
 
 /// The iteration cap for `m` variables: each iteration adds or drops one constraint, and at
 /// most `m` independent ones are active at a time. Measured, not proven (docs/CONSTRAINTS.md):
-/// over 10^5 random instances with 20 variables the runs that reach the optimum took at most
-/// 144 iterations (p99.9 89); `8 m + 10` = 170 for 20 variables.
+/// the 10^6 random instances of examples/qp_latency.rs (20 variables) took at most 116
+/// iterations (p99.9 79) against `8 m + 10` = 170, and none was cut.
 pub fn iteration_cap(m: usize) -> usize {
     8 * m + 10
 }
