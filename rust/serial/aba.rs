@@ -1,10 +1,12 @@
-//! Forward dynamics `q'' = M^-1 (tau - C q' - G - friction)` by a Cholesky factorisation of the
-//! CRBA's `M` (stack storage; `M` is symmetric positive definite for every validated chain).
+//! Forward dynamics `q'' = M^-1 (tau - C q' - G - friction)` by a Cholesky factorisation of `M`
+//! (stack storage; `M` is symmetric positive definite for every validated chain). `M` and the
+//! bias torques come from one world-frame pass (`rnea_derivatives.rs`: `M_ij = S_i . Ic S_j`,
+//! the bias from the same velocities), which costs less than a CRBA and an RNEA each computing
+//! its own transforms; the CRBA and the RNEA are its test references.
 
 use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
 use super::model::SerialArm;
-use super::rnea::{rnea_generic, to_array, Terms};
 use crate::error::{Error, Result};
 
 impl<const N: usize> SerialArm<N> {
@@ -27,15 +29,7 @@ impl<const N: usize> SerialArm<N> {
         dq: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> Result<SVector<f64, N>> {
-        let chol = self.mass_cholesky(q)?;
-        let bias = SVector::from(rnea_generic(
-            self,
-            &to_array(q),
-            &to_array(dq),
-            &[0.0; N],
-            Terms::ALL,
-        ));
-        Ok(chol.solve(&(tau - bias)))
+        Ok(self.forward_dynamics_world(q, dq, tau)?.2)
     }
 
     /// `M(q)^-1`.

@@ -150,7 +150,7 @@ impl Coriolis {
 }
 
 /// The world-frame kinematics of one configuration and velocity (accelerations without `q''`).
-struct Kinematics<const N: usize> {
+pub(crate) struct Kinematics<const N: usize> {
     /// Joint axes `S_i`.
     s: [Vector6<f64>; N],
     v: [Vector6<f64>; N],
@@ -293,21 +293,13 @@ impl<const N: usize> SerialArm<N> {
         self.derivatives_from(&self.kinematics(q, dq), dq, ddq)
     }
 
-    /// From one world-frame pass: the Cholesky factor of `M(q)` (armature included), `q''` for
-    /// `tau` (friction included) and `d RNEA / d q`, `d RNEA / d q'` there.
-    #[allow(clippy::type_complexity)]
-    pub(crate) fn dynamics_and_derivatives(
+    /// `M(q)` (armature included) and the bias torques `C q' + G + friction` from the
+    /// world-frame kinematics: `M_ij = S_i . Ic_j S_j` for `i <= j`, bias `S_i . F0_i`.
+    fn mass_and_bias(
         &self,
-        q: &SVector<f64, N>,
+        k: &Kinematics<N>,
         dq: &SVector<f64, N>,
-        tau: &SVector<f64, N>,
-    ) -> Result<(
-        Cholesky<f64, Const<N>>,
-        SVector<f64, N>,
-        SMatrix<f64, N, N>,
-        SMatrix<f64, N, N>,
-    )> {
-        let k = self.kinematics(q, dq);
+    ) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
         let mut m = SMatrix::<f64, N, N>::zeros();
         let mut bias = SVector::<f64, N>::zeros();
         let mut f0 = Vector6::<f64>::zeros();
@@ -323,6 +315,19 @@ impl<const N: usize> SerialArm<N> {
             f0 += k.body[j].mul(&k.a0[j]) + cross_f(&k.v[j], &k.p[j]);
             bias[j] = k.s[j].dot(&f0) + friction(jd, dq[j], self.coulomb_velocity);
         }
+        (m, bias)
+    }
+
+    /// `q''` for `tau` and the Cholesky factor of `M` it was solved with, from one world-frame
+    /// pass (one sine and cosine per joint for both `M` and the bias).
+    pub(crate) fn forward_dynamics_world(
+        &self,
+        q: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<(Kinematics<N>, Cholesky<f64, Const<N>>, SVector<f64, N>)> {
+        let k = self.kinematics(q, dq);
+        let (m, bias) = self.mass_and_bias(&k, dq);
         let chol = Cholesky::new(m).ok_or_else(|| {
             Error::parameter(
                 "q",
@@ -330,6 +335,24 @@ impl<const N: usize> SerialArm<N> {
             )
         })?;
         let ddq = chol.solve(&(tau - bias));
+        Ok((k, chol, ddq))
+    }
+
+    /// From one world-frame pass: the Cholesky factor of `M(q)` (armature included), `q''` for
+    /// `tau` (friction included) and `d RNEA / d q`, `d RNEA / d q'` there.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn dynamics_and_derivatives(
+        &self,
+        q: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+    ) -> Result<(
+        Cholesky<f64, Const<N>>,
+        SVector<f64, N>,
+        SMatrix<f64, N, N>,
+        SMatrix<f64, N, N>,
+    )> {
+        let (k, chol, ddq) = self.forward_dynamics_world(q, dq, tau)?;
         let (d_q, d_v) = self.derivatives_from(&k, dq, &ddq);
         Ok((chol, ddq, d_q, d_v))
     }
