@@ -4,7 +4,8 @@
 //! its 14-state linearization, structured (rust/linear/structured.rs) and general (the
 //! exponential of the 21 x 21 augmented matrix), at `Ts = 0.01` s and at `Ts = 0.001` s; and
 //! one controller step of each law re-linearized at the measured state (the stable preset with
-//! `model="measured"`: Jacobians, ZOH of the 14-state model, `(CB)^-1`, the law's gains).
+//! `model="measured"`: Jacobians, ZOH of the 14-state model, `(CB)^-1`, the law's gains); one
+//! closed-loop step (the law on a fixed model and an RK4 step of the arm).
 use criterion::{criterion_group, criterion_main, Criterion};
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
 use ditsmpc::plant::Plant;
@@ -107,5 +108,39 @@ fn panda_controller_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, serial, panda_controller_step);
+/// One closed-loop step on the Panda: the controller on its fixed model (made at the ready pose)
+/// and one RK4 step of the arm (four forward dynamics), holding the ready pose from a start
+/// 0.05 rad away on every joint; the loop restarts (a fresh copy of the controller) every 256
+/// steps, so each timed step is a transient, not a settled state, however long criterion runs.
+fn panda_closed_loop_step(c: &mut Criterion) {
+    let arm: SerialArm<7> = robots::panda().unwrap().try_into_static::<7>().unwrap();
+    let q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let hold: State<7> = State::new(SVector::from_column_slice(&q0), SVector::zeros());
+    let start = State::<7>::new(hold.q.add_scalar(0.05), SVector::zeros()).full();
+    let mut g = c.benchmark_group("serial_panda_closed_loop");
+    for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+        let mut config = ControllerConfig::stable(method);
+        config.shared.model = ModelMode::Fixed;
+        config.shared.q0 = Some(q0.to_vec());
+        let fresh = Controller::new(arm.clone(), config).unwrap();
+        let mut ctrl = fresh.clone();
+        let mut s = start;
+        let mut i = 0;
+        g.bench_function(format!("step_fixed/{}", method.name()), |b| {
+            b.iter(|| {
+                let out = ctrl.step(black_box(&s), &hold, &hold).unwrap();
+                s = arm.step(&s, &out.tau, 0.01, 1);
+                i += 1;
+                if i == 256 {
+                    i = 0;
+                    s = start;
+                    ctrl = fresh.clone();
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, serial, panda_controller_step, panda_closed_loop_step);
 criterion_main!(benches);
