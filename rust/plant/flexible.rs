@@ -237,8 +237,8 @@ impl<R: FlexibleBase<N>, const N: usize> Plant<N, 4> for FlexibleJointArm<R, N> 
         FullState::from_columns(&[dq, dth, ddq, ddth])
     }
 
-    fn linearization(&self, s: &FullState<N, 4>, u: &SVector<f64, N>) -> Linearization<N, 4> {
-        let _ = u;
+    /// The input enters linearly (`B` is constant), so the point's torque does not matter.
+    fn linearization(&self, s: &FullState<N, 4>, _u: &SVector<f64, N>) -> Linearization<N, 4> {
         let link = State::new(block(s, 0), block(s, 2));
         let jac = self.rigid.accel_jacobians(&link, &self.joint_torque(s));
         let k = SMatrix::from_diagonal(&self.stiffness);
@@ -353,7 +353,7 @@ impl<R: FlexibleBase<N>, const N: usize> Plant<N, 4> for FlexibleJointArm<R, N> 
                 format!(
                     "the flexible joints' fastest mode (|lambda| = {:.3e} 1/s) needs more than \
                      {MAX_SUBSTEPS} RK4 substeps over {dt} s for |lambda| h <= {OMEGA_H}; use a \
-                     shorter period or stiffer-limit model",
+                     shorter Ts (or a softer joint: the plant always integrates its springs)",
                     self.fastest_mode(&q)
                 ),
             )
