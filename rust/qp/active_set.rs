@@ -214,22 +214,8 @@ impl ActiveSet {
             let e = self.work[k];
             self.rhs[k] = Self::signed_dot(p, e, p.z0) - Self::bound(p, e);
         }
-        for k in 0..w {
-            let mut v = self.rhs[k];
-            let row = &self.chol[k * mc..k * mc + k];
-            for (l, t) in row.iter().zip(&self.tmp[..k]) {
-                v -= l * t;
-            }
-            self.tmp[k] = v / self.chol[k * mc + k];
-        }
-        for k in (0..w).rev() {
-            let mut v = self.tmp[k];
-            let col = &self.cholt[k * mc + k + 1..k * mc + w];
-            for (l, x) in col.iter().zip(&self.lam[k + 1..w]) {
-                v -= l * x;
-            }
-            self.lam[k] = v / self.cholt[k * mc + k];
-        }
+        forward(&self.chol, mc, w, &self.rhs, &mut self.tmp);
+        backward(&self.cholt, mc, w, &self.tmp, &mut self.lam);
         self.zw[..m].copy_from_slice(p.z0);
         for k in 0..w {
             let l = self.lam[k];
@@ -249,22 +235,8 @@ impl ActiveSet {
             let e = self.work[k];
             self.rhs[k] = Self::signed_dot(p, e, &self.zw[..m]) - Self::bound(p, e);
         }
-        for k in 0..w {
-            let mut v = self.rhs[k];
-            let row = &self.chol[k * mc..k * mc + k];
-            for (l, t) in row.iter().zip(&self.tmp[..k]) {
-                v -= l * t;
-            }
-            self.tmp[k] = v / self.chol[k * mc + k];
-        }
-        for k in (0..w).rev() {
-            let mut v = self.tmp[k];
-            let col = &self.cholt[k * mc + k + 1..k * mc + w];
-            for (l, x) in col.iter().zip(&self.rhs[k + 1..w]) {
-                v -= l * x;
-            }
-            self.rhs[k] = v / self.cholt[k * mc + k];
-        }
+        forward(&self.chol, mc, w, &self.rhs, &mut self.tmp);
+        backward(&self.cholt, mc, w, &self.tmp, &mut self.rhs);
         for k in 0..w {
             let dl = self.rhs[k];
             self.lam[k] += dl;
@@ -493,3 +465,29 @@ impl ActiveSet {
         }
     }
 }
+/// `tmp = L^-1 rhs` for the working set's factor `L` (rows of `chol`, stride `mc`, size `w`).
+#[inline]
+fn forward(chol: &[f64], mc: usize, w: usize, rhs: &[f64], tmp: &mut [f64]) {
+    for k in 0..w {
+        let mut v = rhs[k];
+        let row = &chol[k * mc..k * mc + k];
+        for (l, t) in row.iter().zip(&tmp[..k]) {
+            v -= l * t;
+        }
+        tmp[k] = v / chol[k * mc + k];
+    }
+}
+
+/// `out = L^-T tmp` with `L^T` stored by columns in `cholt` (stride `mc`, size `w`).
+#[inline]
+fn backward(cholt: &[f64], mc: usize, w: usize, tmp: &[f64], out: &mut [f64]) {
+    for k in (0..w).rev() {
+        let mut v = tmp[k];
+        let col = &cholt[k * mc + k + 1..k * mc + w];
+        for (l, x) in col.iter().zip(&out[k + 1..w]) {
+            v -= l * x;
+        }
+        out[k] = v / cholt[k * mc + k];
+    }
+}
+
