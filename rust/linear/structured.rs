@@ -22,6 +22,17 @@
 //! for `theta <= SERIES_NORM_MAX`; beyond, `Ts` is halved `s` times and the result squared back
 //! (`A(2h) = A(h)^2`, `B(2h) = A(h) B(h) + B(h)`), up to `MAX_SQUARINGS`; beyond that range, or
 //! for any other structure, the caller uses the general exponential.
+//!
+//! **Balancing.** `||Z||_1` mixes units: `P h` (1/s) beside `h I` (s). The similarity
+//! `D = diag(I, c I)` (the velocity measured in other units) gives the same structure,
+//! `D Z D^-1 = [[0, I], [c^2 P, c Q]] h / c`, with input `c^2 Bq`, and `A = D^-1 A~ D`,
+//! `B = D^-1 B~`. Every block of every power is only multiplied by a power of `c`, so each
+//! block's relative truncation error, and the bound above, are those of the balanced matrix.
+//! `c = 2^m` (exact scaling) is chosen to minimize `||D Z D^-1||_1 = max(c h ||P||, h / c +
+//! h ||Q||)` (column sums) when the unbalanced norm would need squarings: on a 7-joint arm at
+//! `Ts = 0.01` s it takes `theta` from about 0.8 (one squaring, 13 terms) to about 0.1 (no
+//! squaring, 8 terms). Below `SERIES_NORM_MAX` it is not applied (`c = 1`). The range in which
+//! the structured hold is used stays the unbalanced `theta <= STRUCTURED_RANGE`.
 
 use nalgebra::SMatrix;
 
@@ -54,15 +65,55 @@ type Block<const N: usize> = SMatrix<f64, N, N>;
 /// `(A, B)` of a rigid arm in `N x N` blocks: `A[i][j]`, `B[i]` (block 0 = positions).
 pub type RigidDiscrete<const N: usize> = ([[Block<N>; 2]; 2], [Block<N>; 2]);
 
-/// The 1-norm of `Z = [[0, I], [P, Q]] h`: the largest column sum.
-fn norm1<const N: usize>(p: &Block<N>, q: &Block<N>, h: f64) -> f64 {
-    let mut theta = 0.0f64;
+/// Largest `|m|` of the balancing factor `c = 2^m` (`c^2 P` stays far from overflow).
+const MAX_BALANCE: i32 = 16;
+
+/// The largest column sums of `P` and of `Q`.
+fn column_sums<const N: usize>(p: &Block<N>, q: &Block<N>) -> (f64, f64) {
+    let mut p_max = 0.0f64;
+    let mut q_max = 0.0f64;
     for j in 0..N {
-        let cp: f64 = p.column(j).iter().map(|v| v.abs()).sum();
-        let cq: f64 = q.column(j).iter().map(|v| v.abs()).sum();
-        theta = theta.max(cp * h).max((1.0 + cq) * h);
+        p_max = p_max.max(p.column(j).iter().map(|v| v.abs()).sum());
+        q_max = q_max.max(q.column(j).iter().map(|v| v.abs()).sum());
     }
-    theta
+    (p_max, q_max)
+}
+
+/// `2^m` for `|m| <= MAX_BALANCE`, exactly (built from its exponent bits).
+fn power_of_two(m: i32) -> f64 {
+    f64::from_bits(((1023 + m) as u64) << 52)
+}
+
+/// `||D Z D^-1||_1 = max(c h p_max, h / c + h q_max)` for `D = diag(I, c I)`, `c = 2^m`.
+fn balanced_norm(p_max: f64, q_max: f64, h: f64, m: i32) -> f64 {
+    let c = power_of_two(m);
+    (c * h * p_max).max(h / c + h * q_max)
+}
+
+/// The `m` in `[-MAX_BALANCE, MAX_BALANCE]` that minimizes the balanced norm, and that norm;
+/// `m = 0` when balancing does not help. The minimum is near `c^2 p_max = 1`: with
+/// `2^e <= p_max < 2^(e+1)` (`e` read from the exponent bits), `m` in `-e/2 - 2 ..= -e/2 + 1`.
+fn balance(p_max: f64, q_max: f64, h: f64) -> (i32, f64) {
+    let mut best = (0, balanced_norm(p_max, q_max, h, 0));
+    // Summed directly already: balancing would save a term or two, and cost about as much
+    // (measured on the 2-DOF arm), and `m = 0` keeps those results as they were bit for bit.
+    if best.1 <= SERIES_NORM_MAX {
+        return best;
+    }
+    let centre = if p_max.is_normal() {
+        -((((p_max.to_bits() >> 52) & 0x7ff) as i32 - 1023) >> 1)
+    } else {
+        // No (or negligible) position feedback: only `h / c` can be reduced.
+        MAX_BALANCE
+    };
+    for m in centre - 2..=centre + 1 {
+        let m = m.clamp(-MAX_BALANCE, MAX_BALANCE);
+        let theta = balanced_norm(p_max, q_max, h, m);
+        if theta < best.1 {
+            best = (m, theta);
+        }
+    }
+    best
 }
 
 /// The zero-order hold of `q'' = P q + Q q' + Bq tau` over `h`, or `None` when `||Z||_1` is
@@ -78,9 +129,33 @@ pub fn rigid_zoh<const N: usize>(
     if !(h > 0.0 && h.is_finite() && finite(p) && finite(q) && finite(bq)) {
         return None;
     }
-    let theta = norm1(p, q, h);
+    let (p_max, q_max) = column_sums(p, q);
+    let theta = balanced_norm(p_max, q_max, h, 0);
+    if theta <= SERIES_NORM_MAX {
+        return Some(series(p, q, bq, h, theta));
+    }
+    // The range: the unbalanced `||Z||_1` (finite: the inputs are).
+    if theta > STRUCTURED_RANGE {
+        return None;
+    }
+    balanced_zoh(p, q, bq, h, p_max, q_max)
+}
+
+/// The hold of a `Z` whose norm needs squarings: balanced first (module comment), then the
+/// series at `h / (c 2^s)`, squared back `s` times, and returned to the arm's units.
+#[inline(never)]
+fn balanced_zoh<const N: usize>(
+    p: &Block<N>,
+    q: &Block<N>,
+    bq: &Block<N>,
+    h: f64,
+    p_max: f64,
+    q_max: f64,
+) -> Option<RigidDiscrete<N>> {
+    let (m, theta) = balance(p_max, q_max, h);
+    let c = power_of_two(m);
     let mut squarings = 0u32;
-    let mut hs = h;
+    let mut hs = h / c;
     let mut theta_s = theta;
     while theta_s > SERIES_NORM_MAX {
         if squarings == MAX_SQUARINGS {
@@ -90,7 +165,8 @@ pub fn rigid_zoh<const N: usize>(
         hs *= 0.5;
         theta_s *= 0.5;
     }
-    let (mut a, mut b) = series(p, q, bq, hs, theta_s);
+    let (p, q, bq) = (p * (c * c), q * c, bq * (c * c));
+    let (mut a, mut b) = series(&p, &q, &bq, hs, theta_s);
     for _ in 0..squarings {
         let [[a11, a12], [a21, a22]] = a;
         let [b1, b2] = b;
@@ -100,10 +176,17 @@ pub fn rigid_zoh<const N: usize>(
             [a21 * a11 + a22 * a21, a21 * a12 + a22 * a22],
         ];
     }
+    // Back to the arm's units: `A = D^-1 A~ D`, `B = D^-1 B~`.
+    a[0][1] *= c;
+    a[1][0] /= c;
+    b[1] /= c;
     Some((a, b))
 }
 
 /// The Taylor series of the module comment at `h` with `||Z||_1 = theta <= SERIES_NORM_MAX`.
+/// Inlined into both callers: out of line it costs about 100 instructions more per call on the
+/// 2-DOF arm (its six result blocks go through memory).
+#[inline(always)]
 fn series<const N: usize>(
     p: &Block<N>,
     q: &Block<N>,
@@ -206,6 +289,66 @@ mod tests {
                 let err = (b[bi] - g).amax();
                 assert!(err <= 1e-13 * g.amax(), "h {h} B{bi}: {err:e}");
             }
+        }
+    }
+
+    /// A stiff arm (`||P||` near 2000 1/s^2): unbalanced `||Z||_1` up to 8 (four squarings),
+    /// balanced about 0.2 (none); the result must not depend on which one was summed.
+    #[test]
+    fn balancing_a_stiff_arm_agrees_with_the_general_exponential() {
+        let p = SMatrix::<f64, 3, 3>::new(
+            -1.0e3, 30.0, 10.0, 20.0, -2.0e3, 5.0, 3.0, 10.0, -500.0,
+        );
+        let q = SMatrix::<f64, 3, 3>::new(-0.5, 0.1, 0.0, 0.2, -1.0, 0.1, 0.0, 0.3, -2.0);
+        let bq = SMatrix::<f64, 3, 3>::new(1.5, -0.2, 0.1, -0.2, 2.0, 0.3, 0.1, 0.3, 8.0);
+        let (p_max, q_max) = column_sums(&p, &q);
+        for &h in &[1e-3, 0.002, 0.0035] {
+            let (m, theta) = balance(p_max, q_max, h);
+            assert!(m < 0 && theta <= balanced_norm(p_max, q_max, h, 0));
+            let (a, b) = rigid_zoh(&p, &q, &bq, h).unwrap();
+            let (ag, bg) = general(&p, &q, &bq, h);
+            // Against the whole matrix's scale: the general exponential (squared at this norm) is
+            // itself accurate only normwise, not per block (the per-block check is mpmath's, in
+            // tests/test_structured_zoh.py).
+            let (sa, sb) = (ag.amax(), bg.amax());
+            for bi in 0..2 {
+                for (bj, block) in a[bi].iter().enumerate() {
+                    let g = ag.view((bi * 3, bj * 3), (3, 3));
+                    let err = (block - g).amax();
+                    assert!(err <= 1e-14 * sa, "h {h} A{bi}{bj}: {err:e} of {sa:e}");
+                }
+                let g = bg.view((bi * 3, 0), (3, 3));
+                let err = (b[bi] - g).amax();
+                assert!(err <= 1e-14 * sb, "h {h} B{bi}: {err:e} of {sb:e}");
+            }
+        }
+        assert!(rigid_zoh(&p, &q, &bq, 0.005).is_none(), "unbalanced norm 10 > 8");
+    }
+
+    #[test]
+    fn balancing_picks_the_best_power_of_two() {
+        for m in -MAX_BALANCE..=MAX_BALANCE {
+            assert_eq!(power_of_two(m), 2f64.powi(m));
+        }
+        for &(p_max, q_max, h) in &[
+            (16.9, 0.5, 0.01),
+            (16.9, 0.5, 0.05),
+            (2040.0, 3.4, 1e-3),
+            (1e-30, 0.1, 0.01),
+            (1e-30, 60.0, 0.01),
+            (0.0, 0.0, 0.01),
+            (3e5, 0.0, 1e-4),
+        ] {
+            let (m, theta) = balance(p_max, q_max, h);
+            assert_eq!(theta, balanced_norm(p_max, q_max, h, m));
+            if balanced_norm(p_max, q_max, h, 0) <= SERIES_NORM_MAX {
+                assert_eq!(m, 0, "summed directly: not balanced");
+                continue;
+            }
+            let best = (-MAX_BALANCE..=MAX_BALANCE)
+                .map(|k| balanced_norm(p_max, q_max, h, k))
+                .fold(f64::INFINITY, f64::min);
+            assert!(theta <= best * (1.0 + 1e-15), "{p_max} {q_max} {h}: {theta} > {best}");
         }
     }
 

@@ -100,13 +100,13 @@ fn scenarios() -> Vec<(&'static str, Scenario)> {
 const PINNED: &[(&str, &str, &str, &str, u64)] = &[
     ("main", "paper", "ditsmc", "fixed", 0xd2354de54ef6b43d),
     ("main", "paper", "ditsmc", "reference", 0x56d578f1f6d69ea5),
-    ("main", "paper", "ditsmc", "measured", 0xc9b2356ff93d1cc3),
+    ("main", "paper", "ditsmc", "measured", 0x6e89ec0b17eb63e9),
     ("main", "paper", "aditsmc", "fixed", 0xd81142c8f8f8b84b),
     ("main", "paper", "aditsmc", "reference", 0xc27966a7633a4c01),
-    ("main", "paper", "aditsmc", "measured", 0x8094d516aa6eb5ee),
+    ("main", "paper", "aditsmc", "measured", 0x2ea7a3624f5df3f4),
     ("main", "paper", "ditsmpc", "fixed", 0xd549202f8d2b1829),
     ("main", "paper", "ditsmpc", "reference", 0xf6f5843a7a1d8e78),
-    ("main", "paper", "ditsmpc", "measured", 0x8e250ef082616eda),
+    ("main", "paper", "ditsmpc", "measured", 0x5b85a2bd369bae65),
     ("main", "stable", "ditsmc", "fixed", 0xcf550aaac58bdbf1),
     ("main", "stable", "ditsmc", "reference", 0x278cd2f9dd9c37f4),
     ("main", "stable", "ditsmc", "measured", 0xdb541f6443e64edc),
@@ -124,7 +124,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "reference",
         0xac5015792df8ff4c,
     ),
-    ("complex", "paper", "ditsmc", "measured", 0x951a3d4a3eb27702),
+    ("complex", "paper", "ditsmc", "measured", 0xf3b04f7eb741e30c),
     ("complex", "paper", "aditsmc", "fixed", 0x21b31f7d197c3d53),
     (
         "complex",
@@ -138,7 +138,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "paper",
         "aditsmc",
         "measured",
-        0x794fe5392c7ce457,
+        0x9cd55008a56009b3,
     ),
     ("complex", "paper", "ditsmpc", "fixed", 0x6cde3648bc00960a),
     (
@@ -153,7 +153,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "paper",
         "ditsmpc",
         "measured",
-        0x2756d41b8cf14cfd,
+        0x5dea6f64586fe1cb,
     ),
     ("complex", "stable", "ditsmc", "fixed", 0xc8f514b6a2456860),
     (
@@ -222,7 +222,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "paper",
         "aditsmc",
         "measured",
-        0x22748bdec43e0cdb,
+        0x14c968daceac0274,
     ),
     ("sampled", "paper", "ditsmpc", "fixed", 0xb0d3e16cd004242f),
     (
@@ -237,7 +237,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "paper",
         "ditsmpc",
         "measured",
-        0xb26053c17d75f3cc,
+        0xaa62ed7a0708c1d1,
     ),
     ("sampled", "stable", "ditsmc", "fixed", 0x2513f27ef0a9bade),
     (
