@@ -130,6 +130,32 @@ impl<const N: usize> MetricAccumulator<N> {
     }
 }
 
+/// Online RMS of the disturbance estimate's own error, `C D(t) - C D_hat(t)`, over the steps
+/// past the settling time that have an estimate (the closed loop's `estimate_error`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EstimateErrorAccumulator<const N: usize> {
+    sum: f64,
+    steps: usize,
+}
+
+impl<const N: usize> EstimateErrorAccumulator<N> {
+    /// Adds one step's error `C D(t) - C D_hat(t)`.
+    #[inline]
+    pub fn push(&mut self, error: &SVector<f64, N>) {
+        self.sum += error.norm_squared();
+        self.steps += 1;
+    }
+
+    /// `sqrt(mean over steps and outputs of the squared error)`; NaN when no step was added.
+    pub fn finish(&self) -> f64 {
+        if self.steps == 0 {
+            f64::NAN
+        } else {
+            (self.sum / (self.steps * N) as f64).sqrt()
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,5 +187,14 @@ mod tests {
         unsettled.push(&errs[0], &taus[0], false);
         assert!(unsettled.finish().max_abs_error.is_nan());
         assert!((m.rms_torque - ((1.0 + 9.0 + 1.0 + 4.0 + 1.0) / 6.0f64).sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn estimate_error_is_the_rms_over_steps_and_outputs() {
+        let mut acc = EstimateErrorAccumulator::<2>::default();
+        assert!(acc.finish().is_nan());
+        acc.push(&Vector2::new(3.0, 0.0));
+        acc.push(&Vector2::new(-1.0, 2.0));
+        assert!((acc.finish() - (14.0f64 / 4.0).sqrt()).abs() < 1e-15);
     }
 }

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::linear::{Dims, Discretize, PreparedModel};
-use crate::metrics::{MetricAccumulator, Metrics};
+use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator, Metrics};
 use crate::monte_carlo::MAX_THREADS;
 use crate::plant::{all_finite, FullState, Plant};
 use crate::scenario::Scenario;
@@ -44,6 +44,13 @@ pub struct Trajectory {
     /// `steps`: how many bounds (`tau_max`, `dtau_max`, per joint) the applied torque lies on
     /// (`Controller::active_bounds`).
     pub active: Vec<u32>,
+    /// `steps x N`: the estimate `C D_hat(t)` of the lumped disturbance the step's law used
+    /// (the controller's `disturbance_estimate`), and the lumped disturbance it stood for,
+    /// `C D(t) = y(t+1) - (C A s(t) + C B u(t))`: the true next output through the
+    /// controller's `C` minus the output the step's model predicted from the state the law
+    /// used (`predicted_output`). NaN rows for a law without an estimate (`ctc`).
+    pub estimate: Vec<f64>,
+    pub lumped_disturbance: Vec<f64>,
 }
 
 /// The outcome of one run (one row of a batch).
@@ -52,6 +59,11 @@ pub struct RunResult {
     /// The seed of the run's random stream.
     pub seed: u64,
     pub metrics: Metrics,
+    /// The RMS of the estimate's own error `C D(t) - C D_hat(t)` (`Trajectory::estimate`)
+    /// over the steps past the settling time and over outputs; NaN for a law without an
+    /// estimate or when no step is past the settling time. Computed in every run, recorded
+    /// or not.
+    pub estimate_error: f64,
     pub success: bool,
     pub message: String,
     /// The step at which the run stopped, if it failed.
@@ -236,13 +248,22 @@ where
         for v in [&mut t.q, &mut t.dq] {
             v.reserve((n_steps + 1) * N);
         }
-        for v in [&mut t.tau, &mut t.d, &mut t.e, &mut t.h] {
+        for v in [
+            &mut t.tau,
+            &mut t.d,
+            &mut t.e,
+            &mut t.h,
+            &mut t.estimate,
+            &mut t.lumped_disturbance,
+        ] {
             v.reserve(n_steps * N);
         }
         t.active.reserve(n_steps);
         t
     });
     let mut acc = MetricAccumulator::<N>::default();
+    let mut estimate_error = EstimateErrorAccumulator::<N>::default();
+    let output = *ctrl.models().output();
     let mut s: FullState<N, K> = scenario.initial(plant);
     if let Some(t) = traj.as_mut() {
         let link = plant.link(&s);
@@ -328,11 +349,22 @@ where
                 break 'segments;
             }
             let e = plant.link(&s).q - r.q;
-            acc.push(
-                &e,
-                &out.tau,
-                k as f64 * ts >= scenario.settling_time - 1e-12,
-            );
+            let settled = k as f64 * ts >= scenario.settling_time - 1e-12;
+            acc.push(&e, &out.tau, settled);
+            // The lumped disturbance the step's estimate stood for, known here: the true next
+            // output minus the step's model prediction (only where it is used).
+            let lumped = match settled || traj.is_some() {
+                true => {
+                    let estimator = &ctrl.memory().estimator;
+                    estimator
+                        .predicted()
+                        .map(|p| (output.measure(&next) - p, estimator.current()))
+                }
+                false => None,
+            };
+            if let (true, Some((cd, cd_hat))) = (settled, &lumped) {
+                estimate_error.push(&(cd - cd_hat));
+            }
             if let Some(t) = traj.as_mut() {
                 let link = plant.link(&next);
                 t.q.extend(link.q.iter());
@@ -343,6 +375,16 @@ where
                 t.h.extend(out.h.iter());
                 if let Some(prev) = &prev {
                     t.active.push(ctrl.active_bounds(&out.tau, prev));
+                }
+                match &lumped {
+                    Some((cd, cd_hat)) => {
+                        t.estimate.extend(cd_hat.iter());
+                        t.lumped_disturbance.extend(cd.iter());
+                    }
+                    None => {
+                        t.estimate.extend([f64::NAN; N]);
+                        t.lumped_disturbance.extend([f64::NAN; N]);
+                    }
                 }
             }
             s = next;
@@ -358,6 +400,7 @@ where
         RunResult {
             seed,
             metrics: acc.finish(),
+            estimate_error: estimate_error.finish(),
             success,
             message,
             failed_step,

@@ -53,6 +53,10 @@ class MonteCarloResult:
         The controller's configuration.
     trajectories : list of SimulationResult or None
         Every seed's time series with ``monte_carlo(..., trajectories=True)``.
+    estimate_error : numpy.ndarray or None
+        Per seed, the RMS of the disturbance estimate's own error after the settling time
+        (``SimulationResult.estimate_error``: NaN for a law without an estimate); None for a
+        result read from a ``store`` (not stored).
 
     Examples
     --------
@@ -77,6 +81,7 @@ class MonteCarloResult:
     config: Dict[str, Any] = field(default_factory=dict)
     #: One ``SimulationResult`` per seed when ``monte_carlo(..., trajectories=True)``.
     trajectories: Optional[List[Any]] = None
+    estimate_error: Optional[np.ndarray] = None
 
     @property
     def divergence_rate(self) -> float:
@@ -178,6 +183,8 @@ def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
     merged: Dict[str, Any] = {k: np.concatenate([np.asarray(p[k], dtype=t) for p in parts]) for k, t in dtypes.items()}
     if all("trajectories" in p for p in parts):
         merged["trajectories"] = [t for p in parts for t in p["trajectories"]]
+    if all("estimate_error" in p for p in parts):
+        merged["estimate_error"] = np.concatenate([np.asarray(p["estimate_error"], dtype=np.float64) for p in parts])
     return merged
 
 

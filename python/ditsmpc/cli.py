@@ -40,7 +40,6 @@ def main(argv: Optional[List[str]] = None) -> int:
                         "'constraints' (limits inside DITSMPC's QP against clipping, docs/CONSTRAINTS.md), "
                         "'compliance' (the designs on the flexible-joint arm as the stiffness falls, docs/COMPLIANCE.md)")
     st.add_argument("name", choices=["serial", "observers", "constraints", "compliance"])
-    st.add_argument("--estimate-seeds", type=int, default=20, help="observers: seeds replayed for the estimate's own error (default 20)")
     st.add_argument("--out", default="docs", help="output folder of the table, results and figures (default: docs)")
     st.add_argument("--seeds", type=int, default=1000)
     st.add_argument("--no-figures", action="store_true")
@@ -60,7 +59,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                 print(study_observers.table(obs))
                 print(f"wrote {args.out}/observers_puma_table.md, observers_puma_results.json in {time.perf_counter() - start:.1f} s")
                 return 0
-            obs = study_observers.main(args.out, args.seeds, args.estimate_seeds, progress=True, with_figures=not args.no_figures)
+            obs = study_observers.main(args.out, args.seeds, progress=True, with_figures=not args.no_figures)
             print(study_observers.table(obs))
             print(f"wrote {args.out}/observers_table.md, observers_results.json in {time.perf_counter() - start:.1f} s")
             return 0

@@ -50,6 +50,19 @@ class SimulationResult:
         The metrics (``ditsmpc.METRICS`` gives their units): MSE and IAFV as the paper
         defines them over the ``n_steps`` rows; ``max_abs_error`` after the settling time
         (NaN when no step is past it).
+    estimate, lumped_disturbance : numpy.ndarray
+        Shape ``(n_steps, n)`` (output units: rad with the default output): the estimate
+        ``C D_hat(t)`` of the lumped disturbance the step's law used
+        (``Controller.disturbance_estimate``), and the lumped disturbance it stood for,
+        known in simulation: ``C D(t) = y(t+1) - (C A s(t) + C B u(t))``, the true next
+        output minus the output the step's model predicted (``Controller.predicted_output``;
+        with sensor noise or ``kalman_state``, from the state the law used). NaN rows for a
+        law without an estimate (``ctc``).
+    estimate_error : float
+        The estimate's own error: the RMS of ``lumped_disturbance - estimate`` over the
+        steps past the settling time and the outputs (NaN for a law without an estimate or
+        no step past the settling time). Not one of ``ditsmpc.METRICS`` (it needs the
+        simulation's truth); ``monte_carlo`` gives it per seed too.
     success : bool
         False when the run diverged or the controller refused a step.
     message : str
@@ -70,6 +83,8 @@ class SimulationResult:
     ((201,), (201, 2), (200, 2), True)
     >>> sorted(res.metrics) == sorted(ditsmpc.METRICS)
     True
+    >>> res.estimate.shape, bool(res.estimate_error < 1e-4)
+    ((200, 2), True)
     """
 
     t: np.ndarray
@@ -92,6 +107,9 @@ class SimulationResult:
     seed: int = 0
     config: Dict[str, Any] = field(default_factory=dict)
     active_constraints: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint32))
+    estimate: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    lumped_disturbance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    estimate_error: float = float("nan")
 
     @property
     def metrics(self) -> Dict[str, float]:
@@ -138,7 +156,8 @@ class SimulationResult:
         np.savez(
             path,
             t=self.t, q=self.q, dq=self.dq, tau=self.tau, d=self.d, e=self.e, h=self.h,
-            active_constraints=self.active_constraints,
+            active_constraints=self.active_constraints, estimate=self.estimate,
+            lumped_disturbance=self.lumped_disturbance, estimate_error=np.asarray(self.estimate_error),
             success=np.asarray(self.success), message=np.asarray(self.message),
             failed_step=np.asarray(-1 if self.failed_step is None else self.failed_step),
             method=np.asarray(self.method), scenario=np.asarray(self.scenario), seed=np.asarray(self.seed),
@@ -175,10 +194,14 @@ class SimulationResult:
             failed = int(z["failed_step"])
             config = json.loads(str(z["config"])) if "config" in z.files else {}
             active = z["active_constraints"] if "active_constraints" in z.files else np.zeros(0, dtype=np.uint32)
+            # Files written before the estimate was recorded have none: empty, NaN.
+            estimate = {k: z[k] for k in ("estimate", "lumped_disturbance") if k in z.files}
+            estimate_error = float(z["estimate_error"]) if "estimate_error" in z.files else float("nan")
             return cls(
                 **arrays, **metrics, active_constraints=active, success=bool(z["success"]), message=str(z["message"]),
                 failed_step=None if failed < 0 else failed, method=str(z["method"]),
-                scenario=str(z["scenario"]), seed=int(z["seed"]), config=config,
+                scenario=str(z["scenario"]), seed=int(z["seed"]), config=config, **estimate,
+                estimate_error=estimate_error,
             )
 
     def __eq__(self, other: object) -> bool:
@@ -186,10 +209,12 @@ class SimulationResult:
         if not isinstance(other, SimulationResult):
             return NotImplemented
         same_arrays = all(
-            np.array_equal(getattr(self, k), getattr(other, k)) for k in (*_ARRAYS, "active_constraints")
+            np.array_equal(getattr(self, k), getattr(other, k), equal_nan=True)
+            for k in (*_ARRAYS, "active_constraints", "estimate", "lumped_disturbance")
         )
         same_metrics = all(
-            (a == b) or (a != a and b != b) for a, b in ((getattr(self, k), getattr(other, k)) for k in _core.METRICS)
+            (a == b) or (a != a and b != b)
+            for a, b in ((getattr(self, k), getattr(other, k)) for k in (*_core.METRICS, "estimate_error"))
         )
         return bool(same_arrays and same_metrics and all(getattr(self, k) == getattr(other, k) for k in _LABELS_EQ))
 
@@ -273,4 +298,5 @@ def result_from_core(raw: Dict[str, Any], m: Dict[str, Any], controller: _core.C
         **{k: m[k] for k in _core.METRICS}, success=raw["success"], message=raw["message"],
         failed_step=raw["failed_step"], method=controller.method, scenario=scenario.name,
         seed=seed, config=controller.config, active_constraints=raw["active_constraints"],
+        estimate=raw["estimate"], lumped_disturbance=raw["lumped_disturbance"], estimate_error=raw["estimate_error"],
     )

@@ -6,11 +6,11 @@ always there; deterministic disturbances get a random amplitude, frequency, phas
 seed from ``numpy.random.default_rng([class index, seed])``), and every model-based law of the
 stable preset runs it with every estimator (``ditsmpc.ESTIMATORS``), the computed-torque law
 once as the model-exact baseline. Reported per cell: median and 5-95 % of MSE, IAFV and max |e|
-after settling over the successful seeds, the divergence rate, and (on the first
-``estimate_seeds`` seeds, by a replay of the run step by step in Python, checked to give the
-same torques) the estimate's own error: the RMS over ``t >= settling`` of
-``C D(t) - C D_hat(t)``, where ``C D(t) = y(t+1) - (C A s(t) + C B u(t))`` is the lumped
-disturbance the estimate stands for, known exactly in simulation.
+after settling over the successful seeds, the divergence rate, and the estimate's own error on
+every successful seed (``estimate_error`` of ``simulate`` / ``monte_carlo``, computed in the
+Rust closed loop): the RMS over ``t >= settling`` of ``C D(t) - C D_hat(t)``, where
+``C D(t) = y(t+1) - (C A s(t) + C B u(t))`` is the lumped disturbance the estimate stands for,
+known exactly in simulation.
 
 Assumptions of this study (not from the paper): 20 s runs on ``paper_main``'s reference (its
 first 20 s), settling after 5 s, event times uniform in [8, 12] s, the amplitudes below.
@@ -28,6 +28,9 @@ import numpy as np
 
 import ditsmpc
 from ditsmpc import Controller, Disturbance, Scenario, StepDisturbance, monte_carlo, simulate
+
+#: The per-seed quantities of a cell: the metrics the study reports and the estimate's error.
+FIELDS = ("mse", "iafv", "max_abs_error", "estimate_error", "success")
 from ditsmpc.scenarios import paper_main
 
 DURATION = 20.0
@@ -90,8 +93,8 @@ def run_cell(law: str, estimator: str, kind: str, seeds: int) -> Dict[str, np.nd
     c = controller(law, estimator)
     if kind in ("noise", "sensor"):
         mc = monte_carlo(c, scenario(kind, 0), seeds, progress=False)
-        return {"mse": mc.mse, "iafv": mc.iafv, "max_abs_error": mc.max_abs_error, "success": mc.success}
-    out: Dict[str, List[Any]] = {"mse": [], "iafv": [], "max_abs_error": [], "success": []}
+        return {k: np.asarray(getattr(mc, k)) for k in FIELDS}
+    out: Dict[str, List[Any]] = {k: [] for k in FIELDS}
     for seed in range(seeds):
         res = simulate(c, scenario(kind, seed), seed=seed)
         for k in out:
@@ -99,38 +102,18 @@ def run_cell(law: str, estimator: str, kind: str, seeds: int) -> Dict[str, np.nd
     return {k: np.asarray(v) for k, v in out.items()}
 
 
-def replay(law: str, estimator: str, sc: Scenario, seed: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The run of ``simulate`` replayed step by step: ``(t, C D(t), C D_hat(t))`` per step. The
-    applied disturbance is the one ``simulate`` recorded; without sensor noise the replay must
-    reproduce its torques exactly (checked). With sensor noise the measured state gets noise of
-    the same law drawn here (``numpy``, seeded by ``seed``), so the replay is its own run."""
-    c = controller(law, estimator)
-    rec = simulate(c, sc, seed=seed)
-    c = controller(law, estimator)
-    kappa = c.config["kappa"]
-    q_r, dq_r = sc.reference_samples()
-    s = np.concatenate([rec.q[0], rec.dq[0]])
-    rng = np.random.default_rng(seed)
-    n = len(rec.tau)
-    truth, estimate = np.zeros((n, 2)), np.zeros((n, 2))
-    sensor = sc.sensor_noise_q > 0 or sc.sensor_noise_dq > 0
-    before = ditsmpc.Arm2()
-    after = before if sc.plant_change is None else ditsmpc.Plant.from_json(sc.plant_change[1])
-    switch = math.inf if sc.plant_change is None else sc.plant_change[0]
-    for k in range(n):
-        plant = after if k * sc.Ts >= switch else before
-        measured = s.copy()
-        if sensor:
-            measured[:2] += sc.sensor_noise_q * rng.standard_normal(2)
-            measured[2:] += sc.sensor_noise_dq * rng.standard_normal(2)
-        tau = c.step(measured, np.r_[q_r[k], dq_r[k]], np.r_[q_r[k + 1], dq_r[k + 1]])
-        if not sensor and not np.array_equal(tau, rec.tau[k]):
-            raise AssertionError(f"replay differs from simulate at step {k}")
-        estimate[k] = c.disturbance_estimate
-        predicted = c.predicted_output
-        s = plant.step(s, tau + rec.d[k], sc.Ts, sc.substeps)
-        truth[k] = s[:2] + kappa * s[2:] - predicted
-    return np.arange(n) * sc.Ts, truth, estimate
+def cell_row(m: Dict[str, np.ndarray], **labels: Any) -> Dict[str, Any]:
+    """One row of the results: the labels, the seed count, the divergence rate and the
+    summaries of the metrics and (for a law with an estimate) of the estimate's error over the
+    successful seeds."""
+    success = m["success"].astype(bool)
+    row: Dict[str, Any] = {**labels, "seeds": int(len(success)), "divergence_rate": float(1.0 - np.mean(success))}
+    for metric in ("mse", "iafv", "max_abs_error"):
+        row[metric] = summary(m[metric], success)
+    ok = success & np.isfinite(m["estimate_error"])
+    if ok.any():
+        row["estimate_error_rms"] = summary(m["estimate_error"], ok) | {"seeds": int(ok.sum())}
+    return row
 
 
 def summary(values: np.ndarray, success: np.ndarray) -> Dict[str, float]:
@@ -141,35 +124,21 @@ def summary(values: np.ndarray, success: np.ndarray) -> Dict[str, float]:
     return {"median": float(med), "p5": float(p5), "p95": float(p95)}
 
 
-def main(out: str = "docs", seeds: int = 1000, estimate_seeds: int = 20, progress: bool = True,
-         with_figures: bool = True) -> List[Dict[str, Any]]:
+def main(out: str = "docs", seeds: int = 1000, progress: bool = True, with_figures: bool = True) -> List[Dict[str, Any]]:
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     rows: List[Dict[str, Any]] = []
     start = time.perf_counter()
     for kind in CLASSES:
         for law, est in cells():
-            m = run_cell(law, est, kind, seeds)
-            row: Dict[str, Any] = {"class": kind, "law": law, "estimator": est, "seeds": seeds,
-                                   "divergence_rate": float(1.0 - np.mean(m["success"]))}
-            for metric in ("mse", "iafv", "max_abs_error"):
-                row[metric] = summary(m[metric], m["success"])
-            if law != "ctc":
-                errs = []
-                for seed in range(min(estimate_seeds, seeds)):
-                    sc = scenario(kind, seed)
-                    try:
-                        t, truth, estimate = replay(law, est, sc, seed)
-                    except ditsmpc.ParameterError:
-                        continue
-                    after = t >= SETTLING
-                    if after.any() and np.isfinite(truth[after]).all():
-                        errs.append(float(np.sqrt(np.mean((truth[after] - estimate[after]) ** 2))))
-                row["estimate_error_rms"] = summary(np.asarray(errs), np.ones(len(errs), bool)) | {"seeds": len(errs)}
+            row = cell_row(run_cell(law, est, kind, seeds), **{"class": kind, "law": law, "estimator": est})
             rows.append(row)
+            # After every cell, so that a stopped run keeps what it computed.
+            (folder / "observers_results.json").write_text(json.dumps(rows, indent=1))
             if progress:
                 print(f"[{time.perf_counter() - start:7.1f} s] {kind:9s} {law:8s} {est:7s} "
-                      f"MSE {row['mse']['median']:.3e} IAFV {row['iafv']['median']:.3e} div {row['divergence_rate']:.3f}", flush=True)
+                      f"MSE {row['mse']['median']:.3e} IAFV {row['iafv']['median']:.3e} div {row['divergence_rate']:.3f} "
+                      f"est err {row.get('estimate_error_rms', {}).get('median', math.nan):.3e}", flush=True)
     (folder / "observers_results.json").write_text(json.dumps(rows, indent=1))
     (folder / "observers_table.md").write_text(table(rows))
     if with_figures:
@@ -213,10 +182,12 @@ def puma_scenario(kind: str, draw: int) -> Scenario:
     raise ValueError(kind)
 
 
-def puma(seeds: int = 1000, noise_seeds: int = 20, progress: bool = True) -> List[Dict[str, Any]]:
+def puma(seeds: int = 1000, noise_seeds: int = 20, progress: bool = True,
+         partial: Optional[Path] = None) -> List[Dict[str, Any]]:
     """The PUMA 560 rows: per cell ``seeds`` runs; the noise classes as ``seeds`` noise seeds,
     the deterministic ones as ``seeds / noise_seeds`` disturbance draws x ``noise_seeds`` noise
-    seeds (draw ``i`` uses noise seeds ``i * noise_seeds ...``), each draw one ``monte_carlo``."""
+    seeds (draw ``i`` uses noise seeds ``i * noise_seeds ...``), each draw one ``monte_carlo``.
+    ``partial``: a JSON file rewritten with the rows so far after every cell."""
     from ditsmpc import study_serial
 
     arm = study_serial.robot("puma560")
@@ -232,25 +203,23 @@ def puma(seeds: int = 1000, noise_seeds: int = 20, progress: bool = True) -> Lis
                     draws = max(1, seeds // noise_seeds)
                     parts = [monte_carlo(c, puma_scenario(kind, i), list(range(i * noise_seeds, (i + 1) * noise_seeds)),
                                          progress=False) for i in range(draws)]
-                m = {k: np.concatenate([np.asarray(getattr(p, k)) for p in parts])
-                     for k in ("mse", "iafv", "max_abs_error", "success")}
-                m["success"] = m["success"].astype(bool)
-                row: Dict[str, Any] = {"robot": "puma560", "class": kind, "law": law, "estimator": est,
-                                       "seeds": int(len(m["mse"])), "divergence_rate": float(1.0 - np.mean(m["success"]))}
-                for metric in ("mse", "iafv", "max_abs_error"):
-                    row[metric] = summary(m[metric], m["success"])
+                m = {k: np.concatenate([np.asarray(getattr(p, k)) for p in parts]) for k in FIELDS}
+                row = cell_row(m, **{"robot": "puma560", "class": kind, "law": law, "estimator": est})
                 rows.append(row)
+                if partial is not None:
+                    partial.write_text(json.dumps(rows, indent=1))
                 if progress:
                     print(f"[{time.perf_counter() - start:7.1f} s] puma {kind:9s} {law:8s} {est:12s} "
-                          f"MSE {row['mse']['median']:.3e} IAFV {row['iafv']['median']:.3e} div {row['divergence_rate']:.3f}",
+                          f"MSE {row['mse']['median']:.3e} IAFV {row['iafv']['median']:.3e} div {row['divergence_rate']:.3f} "
+                      f"est err {row.get('estimate_error_rms', {}).get('median', math.nan):.3e}",
                           flush=True)
     return rows
 
 
 def puma_main(out: str = "docs", seeds: int = 1000, progress: bool = True) -> List[Dict[str, Any]]:
-    rows = puma(seeds, progress=progress)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
+    rows = puma(seeds, progress=progress, partial=folder / "observers_puma_results.json")
     (folder / "observers_puma_results.json").write_text(json.dumps(rows, indent=1))
     (folder / "observers_puma_table.md").write_text(table(rows))
     return rows
@@ -299,13 +268,11 @@ def figures(rows: List[Dict[str, Any]], folder: Path) -> None:
     fig, axes = plt.subplots(len(kinds), 1, figsize=(9, 2.0 * len(kinds)), constrained_layout=True, sharex=True)
     for ax, kind in zip(axes, kinds):
         sc = scenario(kind, 0)
-        for est, color in zip(ests, ("k", "C0", "C1", "C2", "C3")):
-            try:
-                t, truth, estimate = replay("ditsmpc", est, sc, 0)
-            except ditsmpc.ParameterError:
-                continue
-            ax.plot(t, truth[:, 0], color=color, lw=0.6, ls=":", label=f"C D, {est} run")
-            ax.plot(t, estimate[:, 0], color=color, lw=0.8, label=f"estimate, {est}")
+        for est, color in zip(ests, ("k", "C0", "C1", "C2", "C3", "C4")):
+            res = simulate(controller("ditsmpc", est), sc, seed=0)
+            t = res.t[: len(res.estimate)]
+            ax.plot(t, res.lumped_disturbance[:, 0], color=color, lw=0.6, ls=":", label=f"C D, {est} run")
+            ax.plot(t, res.estimate[:, 0], color=color, lw=0.8, label=f"estimate, {est}")
         ax.set_ylabel(f"{kind}\njoint 1 (rad)", fontsize=8)
     axes[0].legend(fontsize=6, ncol=4)
     axes[-1].set_xlabel("t (s)")

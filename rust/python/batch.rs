@@ -118,6 +118,10 @@ pub fn monte_carlo<'py>(
         out.set_item(*name, to_array1(py, values.iter().map(|v| v[i]).collect()))?;
     }
     out.set_item(
+        "estimate_error",
+        to_array1(py, rows.iter().map(|r| r.estimate_error).collect()),
+    )?;
+    out.set_item(
         "steps",
         rows.iter().map(|r| r.metrics.steps).collect::<Vec<usize>>(),
     )?;

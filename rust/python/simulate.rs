@@ -88,8 +88,9 @@ pub fn simulate<'py>(
     run_dict(py, res, n, sc.ts)
 }
 
-/// One run as a dict: success, message, failed_step, metrics, and (if recorded) `t`, `q`, `dq`
-/// ((steps + 1) rows) and `tau`, `d`, `e`, `h` (steps rows).
+/// One run as a dict: success, message, failed_step, metrics, estimate_error, and (if recorded)
+/// `t`, `q`, `dq` ((steps + 1) rows) and `tau`, `d`, `e`, `h`, `estimate`,
+/// `lumped_disturbance` (steps rows).
 /// `n` is the joint count (the arrays' second dimension).
 pub fn run_dict<'py>(
     py: Python<'py>,
@@ -103,6 +104,7 @@ pub fn run_dict<'py>(
     out.set_item("message", &res.message)?;
     out.set_item("failed_step", res.failed_step)?;
     out.set_item("metrics", metrics_dict(py, &res.metrics)?)?;
+    out.set_item("estimate_error", res.estimate_error)?;
     let Some(t) = res.trajectory else {
         return Ok(out);
     };
@@ -111,7 +113,14 @@ pub fn run_dict<'py>(
     out.set_item("t", to_array1(py, time))?;
     out.set_item("q", to_array2(py, steps + 1, n, t.q)?)?;
     out.set_item("dq", to_array2(py, steps + 1, n, t.dq)?)?;
-    for (name, v) in [("tau", t.tau), ("d", t.d), ("e", t.e), ("h", t.h)] {
+    for (name, v) in [
+        ("tau", t.tau),
+        ("d", t.d),
+        ("e", t.e),
+        ("h", t.h),
+        ("estimate", t.estimate),
+        ("lumped_disturbance", t.lumped_disturbance),
+    ] {
         out.set_item(name, to_array2(py, steps, n, v)?)?;
     }
     out.set_item(
