@@ -92,10 +92,10 @@ mod tests {
         let two = monte_carlo(&c, &sc, &seeds, Some(2), false, &BatchControl::default()).unwrap();
         assert_eq!(one, two);
         for row in &one {
-            assert_eq!(
-                simulate(&c, &sc, row.seed, false).unwrap().metrics,
-                row.metrics
-            );
+            let single = simulate(&c, &sc, row.seed, false).unwrap();
+            assert_eq!(single.metrics, row.metrics);
+            assert!(row.estimate_error.is_finite());
+            assert_eq!(single.estimate_error.to_bits(), row.estimate_error.to_bits());
         }
         let recorded = monte_carlo(
             &c,

@@ -3,6 +3,7 @@
 mod closed_loop;
 mod constrained;
 mod determinism;
+mod estimate_error;
 mod generic_plant;
 mod laws;
 mod observers;
