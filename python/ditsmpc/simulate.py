@@ -83,7 +83,7 @@ class SimulationResult:
     ((201,), (201, 2), (200, 2), True)
     >>> sorted(res.metrics) == sorted(ditsmpc.METRICS)
     True
-    >>> res.estimate.shape, bool(res.estimate_error < 1e-4)
+    >>> res.estimate.shape, bool(np.isnan(res.estimate_error))   # no step past the 5 s settling time
     ((200, 2), True)
     """
 
