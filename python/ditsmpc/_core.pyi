@@ -97,6 +97,16 @@ MAX_BATCH_WORK: float
 STRUCTURED_ZOH_RANGE: float
 """The largest ``||Al Ts||_1`` on which a rigid arm's zero-order hold takes the structured
 route (Taylor blocks with scaling and squaring); beyond it, the general exponential."""
+NOMINAL_SEQUENCES: Tuple[str, ...]
+"""The values of DITSMPC's ``nominal`` keyword (the constrained QP's nominal ``u_eq``
+sequence, docs/CONSTRAINTS.md), in the core's order.
+
+Examples
+--------
+>>> from ditsmpc import _core
+>>> _core.NOMINAL_SEQUENCES
+('frozen', 'rolled')
+"""
 
 _ArrayLike = npt.ArrayLike
 _Array = npt.NDArray[np.float64]
@@ -760,6 +770,12 @@ class Controller:
     solver : str
         Default ``"active_set"``. The constrained QP's solver: ``"active_set"`` (shipped,
         allocation-free) or ``"clarabel"`` (the reference); needs ``constrained=True``.
+    nominal : str
+        Default ``"frozen"``. The nominal ``u_eq`` sequence of the constrained QP's torque and
+        rate rows (``_core.NOMINAL_SEQUENCES``): ``"frozen"`` (``u_eq(t)`` at every predicted
+        move) or ``"rolled"`` (eq. 16 rolled forward on the linear model with ``u_mp = 0``,
+        the estimate held, the reference extrapolated with its last increment;
+        docs/CONSTRAINTS.md); needs ``constrained=True``.
     beta : float
         Default ``0.04``. DITSMC's switching gain (rad, eq. 17).
     switching : str
@@ -1023,7 +1039,11 @@ class Controller:
             ``n_states - n_joints`` complex eigenvalues, inside the unit circle for a stable
             design); the law's matrices with their Frobenius norms (DITSMPC: ``K_h``, ``K_g``,
             ``K_h_norm``, ``K_g_norm``); and the model itself, ``A`` (n_states, n_states),
-            ``B`` (n_states, n_joints) and the output ``C`` (n_joints, n_states).
+            ``B`` (n_states, n_joints) and the output ``C`` (n_joints, n_states). With
+            ``constrained=True``, the last step's QP: ``active`` (its active rows),
+            ``active_constraints``, ``active_first_move``, ``solver_iterations``,
+            ``solver_status`` and, after a step, ``nominal_u_eq`` (Nc, n_joints), the
+            nominal ``u_eq`` sequence of its rows (``nominal``).
 
         Raises
         ------

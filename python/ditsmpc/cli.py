@@ -45,7 +45,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     st.add_argument("--seeds", type=int, default=1000)
     st.add_argument("--no-figures", action="store_true")
     st.add_argument("--robot", choices=["arm2", "puma560"], default="arm2",
-                    help="observers: the 2-DOF arm (default) or the geared PUMA 560 section")
+                    help="observers, constraints: the 2-DOF arm (default) or the geared PUMA 560")
     args = parser.parse_args(argv)
 
     if args.command == "study":
@@ -68,9 +68,10 @@ def main(argv: Optional[List[str]] = None) -> int:
             from ditsmpc import study_constraints
 
             start = time.perf_counter()
-            result = study_constraints.main(args.out, args.seeds, progress=True)
+            result = study_constraints.main(args.out, args.seeds, progress=True, robot=args.robot)
+            stem = "constraints" if args.robot == "arm2" else f"constraints_{args.robot}"
             print(study_constraints.table(result))
-            print(f"wrote {args.out}/constraints_table.md, constraints_results.json in {time.perf_counter() - start:.1f} s")
+            print(f"wrote {args.out}/{stem}_table.md, {stem}_results.json in {time.perf_counter() - start:.1f} s")
             return 0
         if args.name == "compliance":
             from ditsmpc import study_compliance

@@ -7,7 +7,8 @@ use nalgebra::{SMatrix, SVector};
 
 use super::config::{ControllerConfig, DInit, ModelMode};
 use super::estimator::{AnyEstimator, Estimate, Observation};
-use super::law::constrained::{QpCell, QpReport};
+use super::law::constrained::{ConstrainedDitsmpc, QpCell, QpReport};
+use super::law::nominal::{Nominal, RollInput};
 use super::law::{AnyLaw, LawConfig, LawInput, LawState};
 use super::model_source::{HeldModel, ModelSource};
 use super::surface::SurfaceParams;
@@ -212,7 +213,14 @@ where
 
     /// What the constrained QP did at the last step (`None` without `constrained = true`).
     pub fn constraint_report(&self) -> Option<QpReport> {
-        self.constrained_stage().map(|q| q.lock().report().clone())
+        self.constrained_stage().map(|q| {
+            let stage = q.lock();
+            let mut report = stage.report().clone();
+            if report.solved {
+                report.nominal = stage.nominal_sequence();
+            }
+            report
+        })
     }
 
     /// The constrained QP stage, for tests and benchmarks.
@@ -406,14 +414,10 @@ where
         let (raw, law) = self.law.torque(input, Some(model), &mem.law, &self.plant)?;
         let tau = match self.extra.as_deref().filter(|_| EXTRA) {
             None => self.limit(&raw, Some((&mut f, &mem.f_prev)))?,
-            Some(extra) => self.limit_extra(
-                extra,
-                raw,
-                (&mut f, &mem.f_prev),
-                s,
-                model,
-                [rhs, h, estimate.innovation],
-            )?,
+            Some(extra) => {
+                let vectors = [rhs, h, estimate.innovation, f, y_r, y_r_next, estimate.cd];
+                self.limit_extra(extra, raw, (&mut f, &mem.f_prev), s, model, vectors)?
+            }
         };
         let predicted = m.predict(s, &tau);
         if !(f.iter().all(|v| v.is_finite()) && predicted.iter().all(|v| v.is_finite())) {
@@ -546,7 +550,8 @@ where
     }
 
     /// The limits beyond clipping `tau_max` (out of line: the default path only tests that
-    /// there are none). `vectors` = `[rhs, h, G(t-1)]` of the step.
+    /// there are none). `vectors` = `[rhs, h, G(t-1), F(t), y_r(t), y_r(t+1), C D_hat]` of the
+    /// step (the last four for the rolled nominal sequence).
     #[cold]
     #[inline(never)]
     fn limit_extra(
@@ -556,15 +561,31 @@ where
         integral: (&mut SVector<f64, N>, &SVector<f64, N>),
         s: &FullState<N, K>,
         model: &PreparedModel<N, K>,
-        vectors: [SVector<f64, N>; 3],
+        vectors: [SVector<f64, N>; 7],
     ) -> Result<SVector<f64, N>> {
         match extra {
             ExtraLimits::Rate(d) => self.limit_rate(&raw, Some(integral), s, d),
             ExtraLimits::Qp(qp, _) => {
-                let [rhs, h, innovation] = vectors;
+                let [rhs, h, innovation, f, y_r, y_r_next, cd] = vectors;
                 let u_eq = model.cb_inv * rhs;
+                let mut stage = qp.lock();
+                if stage.nominal() == Nominal::Rolled {
+                    stage.roll_nominal(&RollInput {
+                        s,
+                        f: &f,
+                        y_r: &y_r,
+                        y_r_next: &y_r_next,
+                        cd: &cd,
+                        u_eq: &u_eq,
+                        discrete: &model.discrete,
+                        output_model: &model.output,
+                        cb_inv: &model.cb_inv,
+                        output: self.models.output(),
+                        surface: &self.surface,
+                    });
+                }
                 self.constrained_torque(
-                    qp,
+                    &mut stage,
                     &raw,
                     &u_eq,
                     &h,
@@ -582,7 +603,7 @@ where
     #[allow(clippy::too_many_arguments)]
     fn constrained_torque(
         &self,
-        qp: &QpCell<N>,
+        qp: &mut ConstrainedDitsmpc<N>,
         raw: &SVector<f64, N>,
         u_eq: &SVector<f64, N>,
         h: &SVector<f64, N>,
@@ -598,7 +619,7 @@ where
             ));
         }
         let prev = self.previous_torque(s);
-        let (tau, freeze) = qp.lock().solve(cb, u_eq, raw, h, innovation, &prev)?;
+        let (tau, freeze) = qp.solve(cb, u_eq, raw, h, innovation, &prev)?;
         let (f, f_prev) = integral;
         for i in 0..N {
             if freeze[i] {

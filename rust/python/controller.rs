@@ -455,6 +455,10 @@ impl PyController {
             )?;
             out.set_item("active", rep.active)?;
             out.set_item("solver_iterations", rep.iterations)?;
+            if !rep.nominal.is_empty() {
+                let nc = rep.nominal.len() / n;
+                out.set_item("nominal_u_eq", to_array2(py, nc, n, rep.nominal)?)?;
+            }
             out.set_item(
                 "solver_status",
                 if rep.solved { rep.status } else { "not_run" },

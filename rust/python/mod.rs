@@ -62,6 +62,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         .map(|e| e.name())
         .collect();
     m.add("ESTIMATORS", PyTuple::new(py, estimators)?)?;
+    let nominals: Vec<&str> = crate::control::law::Nominal::ALL
+        .iter()
+        .map(|v| v.name())
+        .collect();
+    m.add("NOMINAL_SEQUENCES", PyTuple::new(py, nominals)?)?;
     let metrics = PyDict::new(py);
     for (name, unit) in crate::metrics::METRICS {
         metrics.set_item(name, unit)?;

@@ -6,7 +6,8 @@
 //! `P = lambda1 CB`, `Lb = L E` (`L` the `N x N` lower-triangular ones, `E` the blocking), and
 //! `g = (Lb^T 1) (x) P^T h + lambda1 (Lb^T L 1) (x) P^T G(t-1)` (eq. 73's repeated innovation).
 //! Constraints over the control horizon, per joint `i` and `k < Nc`, on
-//! `tau_k = u_eq_k + z_k` with the nominal `u_eq_k` frozen at `u_eq(t)`:
+//! `tau_k = u_eq_k + z_k` with the nominal `u_eq_k` frozen at `u_eq(t)` or rolled forward on the
+//! linear model (nominal.rs, keyword `nominal`):
 //! `|tau_k,i| <= tau_max_i`, `|tau_0,i - tau_prev_i| <= dtau_max_i`,
 //! `|tau_k,i - tau_k-1,i| <= dtau_max_i`. `tau_prev` is the torque applied at `t-1` (the gravity
 //! torque at the first measured position before the first step), projected onto the torque box
@@ -18,6 +19,7 @@ use std::sync::{Mutex, MutexGuard};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
+use super::nominal::{self, Nominal, RollInput};
 use crate::error::{Error, Result};
 use crate::qp::{self, ActiveSet, Problem, Row, Status, NONE};
 
@@ -45,6 +47,9 @@ pub struct QpReport {
     pub status: &'static str,
     /// Whether any step has been solved yet.
     pub solved: bool,
+    /// The last step's nominal `u_eq_0, ..., u_eq_{Nc-1}` (joint-fastest), filled when the
+    /// report is read (`Controller::constraint_report`), not per step.
+    pub nominal: Vec<f64>,
 }
 
 /// The constrained step's data: the horizon's part (fixed), the model's part (`H^-1`, cached
@@ -58,6 +63,12 @@ pub struct ConstrainedDitsmpc<const N: usize> {
     solver: QpSolver,
     tau_max: SVector<f64, N>,
     dtau_max: SVector<f64, N>,
+    nominal: Nominal,
+    /// The nominal sequence `u_eq_0, ..., u_eq_{Nc-1}` of the last step (joint-fastest;
+    /// `nominal = "rolled"` only, written by `roll_nominal` before `solve`).
+    u_nom: Vec<f64>,
+    /// `u_eq(t)` of the last step (the frozen sequence, for `nominal_sequence`).
+    last_u_eq: SVector<f64, N>,
     /// `Lb^T Lb` (`Nc x Nc`, column-major), its eigenvalues and eigenvectors.
     ltl: Vec<f64>,
     eig: Vec<f64>,
@@ -105,6 +116,9 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
             solver,
             tau_max,
             dtau_max,
+            nominal: Nominal::Frozen,
+            u_nom: vec![0.0; m],
+            last_u_eq: SVector::zeros(),
             ltl: ltl.as_slice().to_vec(),
             eig: eig.eigenvalues.as_slice().to_vec(),
             q: eig.eigenvectors.as_slice().to_vec(),
@@ -138,6 +152,32 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
     pub fn set_limits(&mut self, tau_max: SVector<f64, N>, dtau_max: SVector<f64, N>) {
         self.tau_max = tau_max;
         self.dtau_max = dtau_max;
+    }
+
+    /// The nominal sequence of the QP's rows (`Nominal::Frozen` unless set).
+    pub fn with_nominal(mut self, nominal: Nominal) -> Self {
+        self.nominal = nominal;
+        self
+    }
+
+    pub fn nominal(&self) -> Nominal {
+        self.nominal
+    }
+
+    /// `nominal = "rolled"`: rolls eq. 16 forward on the step's model (nominal.rs) into the
+    /// workspace, for the next `solve`. No allocation.
+    pub fn roll_nominal<const K: usize>(&mut self, input: &RollInput<'_, N, K>) {
+        nominal::roll(input, &mut self.u_nom);
+    }
+
+    /// The last step's nominal sequence `u_eq_0, ..., u_eq_{Nc-1}` (joint-fastest).
+    pub fn nominal_sequence(&self) -> Vec<f64> {
+        match self.nominal {
+            Nominal::Rolled => self.u_nom.clone(),
+            Nominal::Frozen => (0..self.nc)
+                .flat_map(|_| self.last_u_eq.iter().copied())
+                .collect(),
+        }
     }
 
     pub fn variables(&self) -> usize {
@@ -243,35 +283,16 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
                 *v -= h * gc;
             }
         }
-        let (t, d) = (&self.tau_max, &self.dtau_max);
+        let (t, d) = (self.tau_max, self.dtau_max);
+        let (t, d) = (&t, &d);
         // The rule for disjoint boxes: the rate limit is measured from the admissible torque
         // nearest to the previous one.
         let tp = SVector::<f64, N>::from_fn(|i, _| tau_prev[i].clamp(-t[i], t[i]));
-        for k in 0..nc {
-            for i in 0..N {
-                let j = k * N + i;
-                self.rows[2 * j] = Row {
-                    i: j,
-                    j: NONE,
-                    lo: -t[i] - u_eq[i],
-                    hi: t[i] - u_eq[i],
-                };
-                // Torque fixed at zero: the rate rows are redundant (and would be dependent).
-                let (lo, hi) = if t[i] == 0.0 && d[i] == 0.0 {
-                    (f64::NEG_INFINITY, f64::INFINITY)
-                } else if k == 0 {
-                    (tp[i] - d[i] - u_eq[i], tp[i] + d[i] - u_eq[i])
-                } else {
-                    (-d[i], d[i])
-                };
-                self.rows[2 * j + 1] = Row {
-                    i: j,
-                    j: if k == 0 { NONE } else { j - N },
-                    lo,
-                    hi,
-                };
-                self.feasible[j] = tp[i] - u_eq[i];
-            }
+        self.last_u_eq = *u_eq;
+        if self.nominal == Nominal::Rolled {
+            self.rolled_rows(&tp);
+        } else {
+            self.frozen_rows(u_eq, &tp);
         }
         let gmax = self.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let zmax = self
@@ -352,6 +373,72 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
         Ok((tau, freeze))
     }
 
+    /// The rows with the frozen nominal `u_eq_k = u_eq(t)`, and the feasible point
+    /// `tau_k = tp`.
+    fn frozen_rows(&mut self, u_eq: &SVector<f64, N>, tp: &SVector<f64, N>) {
+        let (t, d) = (&self.tau_max, &self.dtau_max);
+        for k in 0..self.nc {
+            for i in 0..N {
+                let j = k * N + i;
+                self.rows[2 * j] = Row {
+                    i: j,
+                    j: NONE,
+                    lo: -t[i] - u_eq[i],
+                    hi: t[i] - u_eq[i],
+                };
+                // Torque fixed at zero: the rate rows are redundant (and would be dependent).
+                let (lo, hi) = if t[i] == 0.0 && d[i] == 0.0 {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else if k == 0 {
+                    (tp[i] - d[i] - u_eq[i], tp[i] + d[i] - u_eq[i])
+                } else {
+                    (-d[i], d[i])
+                };
+                self.rows[2 * j + 1] = Row {
+                    i: j,
+                    j: if k == 0 { NONE } else { j - N },
+                    lo,
+                    hi,
+                };
+                self.feasible[j] = tp[i] - u_eq[i];
+            }
+        }
+    }
+
+    /// The rows with the rolled nominal `u_eq_k` (`u_nom`, `roll_nominal`): on
+    /// `tau_k = u_eq_k + z_k`, the torque rows `-t - u_eq_k <= z_k <= t - u_eq_k`, the rate rows
+    /// `-d - (u_eq_k - u_eq_k-1) <= z_k - z_k-1 <= d - (u_eq_k - u_eq_k-1)`; `tau_k = tp` (every
+    /// `k`) is still feasible.
+    fn rolled_rows(&mut self, tp: &SVector<f64, N>) {
+        let (t, d, u) = (&self.tau_max, &self.dtau_max, &self.u_nom);
+        for k in 0..self.nc {
+            for i in 0..N {
+                let j = k * N + i;
+                self.rows[2 * j] = Row {
+                    i: j,
+                    j: NONE,
+                    lo: -t[i] - u[j],
+                    hi: t[i] - u[j],
+                };
+                let (lo, hi) = if t[i] == 0.0 && d[i] == 0.0 {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                } else if k == 0 {
+                    (tp[i] - d[i] - u[j], tp[i] + d[i] - u[j])
+                } else {
+                    let du = u[j] - u[j - N];
+                    (-d[i] - du, d[i] - du)
+                };
+                self.rows[2 * j + 1] = Row {
+                    i: j,
+                    j: if k == 0 { NONE } else { j - N },
+                    lo,
+                    hi,
+                };
+                self.feasible[j] = tp[i] - u[j];
+            }
+        }
+    }
+
     /// The problem of the last step, for tests: `(H, g, rows)`.
     pub fn last_problem(&self) -> (&[f64], &[f64], &[Row]) {
         (&self.hess, &self.g, &self.rows)
@@ -412,7 +499,7 @@ impl<const N: usize> PartialEq for QpCell<N> {
             return true;
         }
         let (a, b) = (self.lock(), other.lock());
-        (a.nh, a.nc, a.lambda1, a.y, a.solver, a.tau_max, a.dtau_max)
-            == (b.nh, b.nc, b.lambda1, b.y, b.solver, b.tau_max, b.dtau_max)
+        (a.nh, a.nc, a.lambda1, a.y, a.solver, a.tau_max, a.dtau_max, a.nominal)
+            == (b.nh, b.nc, b.lambda1, b.y, b.solver, b.tau_max, b.dtau_max, b.nominal)
     }
 }

@@ -6,6 +6,7 @@ use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use super::constrained::{ConstrainedDitsmpc, QpSolver, MAX_QP_VARIABLES};
+use super::nominal::Nominal;
 use super::predictive::{PredictiveGains, PredictiveHorizon};
 use super::{Law, LawInput, LawParams, ALL_SHARED};
 use crate::control::config::SharedConfig;
@@ -35,6 +36,10 @@ pub struct DitsmpcParams {
     pub constrained: bool,
     /// The QP solver of `constrained = true`.
     pub solver: QpSolver,
+    /// The nominal `u_eq` sequence of the QP's rows (nominal.rs); `frozen` keeps the results
+    /// of the configurations saved before it existed.
+    #[serde(default)]
+    pub nominal: Nominal,
 }
 
 impl Default for DitsmpcParams {
@@ -45,6 +50,7 @@ impl Default for DitsmpcParams {
             control_horizon: None,
             constrained: false,
             solver: QpSolver::ActiveSet,
+            nominal: Nominal::Frozen,
         }
     }
 }
@@ -81,6 +87,12 @@ impl LawParams for DitsmpcParams {
                 "applies only with constrained=True",
             ));
         }
+        if !self.constrained && self.nominal != Nominal::Frozen {
+            return Err(Error::parameter(
+                "nominal",
+                "applies only with constrained=True",
+            ));
+        }
         Ok(())
     }
 }
@@ -111,6 +123,7 @@ impl DitsmpcParams {
                 limit(&shared.tau_max),
                 limit(&shared.dtau_max),
             )
+            .with_nominal(self.nominal)
         })
     }
 }

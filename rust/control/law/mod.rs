@@ -12,6 +12,7 @@ pub mod constrained;
 mod ctc;
 mod ditsmc;
 mod ditsmpc;
+pub mod nominal;
 pub mod predictive;
 
 use nalgebra::{SMatrix, SVector};
@@ -25,6 +26,7 @@ use crate::plant::{FullState, Plant, State};
 
 pub use aditsmc::AditsmcParams;
 pub use constrained::{QpReport, QpSolver};
+pub use nominal::Nominal;
 pub use ctc::{CtcParams, PerJoint, CTC_BANDWIDTH};
 pub use ditsmc::{DitsmcParams, Switching};
 pub use ditsmpc::DitsmpcParams;
