@@ -5,6 +5,8 @@
 //!   (2-DOF arm, stable preset, fixed model at `q0 = 0`, `N = Nc = 10`, `tau_max = [250, 95]`,
 //!   `dtau_max = [2, 2]`, shipped solver) on a recorded run of `q_r = [sin 2t, cos 2t]` where
 //!   the limits bind at every step (the benchmark's `constrained_step/active_set`);
+//! - `step_rolled [n]`: the same with `nominal = "rolled"` (the QP's rows on eq. 16 rolled
+//!   forward, law/nominal.rs);
 //! - `qp [n]`: `n` (default 20,000) solves of the random instances of `qp::random` (2 joints,
 //!   `N = Nc = 10`, `H^-1` recomputed each call; the benchmark's `qp/active_set`).
 //!
@@ -13,7 +15,7 @@
 //! qp_profile`, then `valgrind --tool=callgrind target/release/examples/qp_profile step 20000`.
 
 use ditsmpc::config::{ControllerConfig, LawConfig, Method, ModelMode};
-use ditsmpc::control::law::QpSolver;
+use ditsmpc::control::law::{Nominal, QpSolver};
 use ditsmpc::qp::random::Instance;
 use ditsmpc::scenario::{Reference, Scenario, Sinusoid};
 use ditsmpc::{simulate, Arm2, Controller, State};
@@ -22,7 +24,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 
-fn controller() -> ditsmpc::Result<Controller<Arm2, 2>> {
+fn controller(nominal: Nominal) -> ditsmpc::Result<Controller<Arm2, 2>> {
     let mut c = ControllerConfig::stable(Method::Ditsmpc);
     c.shared.model = ModelMode::Fixed;
     c.shared.q0 = Some(vec![0.0, 0.0]);
@@ -31,6 +33,7 @@ fn controller() -> ditsmpc::Result<Controller<Arm2, 2>> {
     if let LawConfig::Ditsmpc(p) = &mut c.law {
         p.constrained = true;
         p.solver = QpSolver::ActiveSet;
+        p.nominal = nominal;
     }
     Controller::new(Arm2::default(), c)
 }
@@ -71,7 +74,12 @@ fn main() -> ditsmpc::Result<()> {
         &reference,
         r#""duration": 20.0, "torque_noise_sigma": 0.025"#,
     )?;
-    let res = simulate(&controller()?, &sc, 0, true)?;
+    let nominal = if work == "step_rolled" {
+        Nominal::Rolled
+    } else {
+        Nominal::Frozen
+    };
+    let res = simulate(&controller(nominal)?, &sc, 0, true)?;
     let Some(t) = res.trajectory else {
         return Ok(());
     };
@@ -88,7 +96,7 @@ fn main() -> ditsmpc::Result<()> {
             )
         })
         .collect();
-    let mut c = controller()?;
+    let mut c = controller(nominal)?;
     let mut iterations = 0usize;
     for k in 0..n {
         let (s, r, rn) = &inputs[k % inputs.len()];
@@ -96,8 +104,11 @@ fn main() -> ditsmpc::Result<()> {
             c.reset();
         }
         black_box(c.step(black_box(s), r, rn)?);
-        iterations += c.constraint_report().map_or(0, |r| r.iterations);
+        // Read through the stage's lock: `constraint_report` clones the report.
+        iterations += c
+            .constrained_stage()
+            .map_or(0, |q| q.lock().report().iterations);
     }
-    println!("step: {n} steps, {iterations} solver iterations");
+    println!("{work}: {n} steps, {iterations} solver iterations");
     Ok(())
 }

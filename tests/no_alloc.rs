@@ -167,12 +167,20 @@ fn constrained_ditsmpc_step_does_not_allocate() {
     // Limits that bind along the reference (torque and rate), the shipped active-set solver.
     let sc = scenario(10.0, false);
     let data: Vec<_> = (0..500).map(|k| inputs(&sc, k)).collect();
-    for model in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
+    let nominals = [
+        ditsmpc::control::law::Nominal::Frozen,
+        ditsmpc::control::law::Nominal::Rolled,
+    ];
+    for (model, nominal) in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured]
+        .into_iter()
+        .flat_map(|m| nominals.map(|n| (m, n)))
+    {
         let mut c = config(Method::Ditsmpc, model, None);
         c.shared.tau_max = Some(vec![150.0, 60.0]);
         c.shared.dtau_max = Some(vec![0.5, 0.5]);
         if let ditsmpc::config::LawConfig::Ditsmpc(p) = &mut c.law {
             p.constrained = true;
+            p.nominal = nominal;
         }
         let mut ctrl = Controller::new(Arm2::default(), c).expect("controller");
         let mut active = 0;
@@ -187,9 +195,12 @@ fn constrained_ditsmpc_step_does_not_allocate() {
         });
         assert_eq!(
             n, 0,
-            "model {model:?}: {n} allocations in 500 constrained steps"
+            "model {model:?}, {nominal:?}: {n} allocations in 500 constrained steps"
         );
-        assert!(active > 0, "model {model:?}: no step had an active bound");
+        assert!(
+            active > 0,
+            "model {model:?}, {nominal:?}: no step had an active bound"
+        );
     }
 }
 

@@ -180,3 +180,92 @@ def test_inactive_limits_change_nothing_and_the_state_survives_pickling():
         r = [math.sin(2 * k * 0.01), math.cos(2 * k * 0.01), 2 * math.cos(2 * k * 0.01), -2 * math.sin(2 * k * 0.01)]
         rn = [math.sin(2 * (k + 1) * 0.01), math.cos(2 * (k + 1) * 0.01), 2 * math.cos(2 * (k + 1) * 0.01), -2 * math.sin(2 * (k + 1) * 0.01)]
         np.testing.assert_array_equal(c.step(s, r, rn), copy.step(s, r, rn))
+
+
+def _sig(x, a):
+    return np.sign(x) * np.abs(x) ** a
+
+
+def numpy_rolled_nominal(c, s0, r, rn, f_prev, cd):
+    """Eq. 16 rolled forward with u_mp = 0 on the controller's fixed model (written here from
+    docs/CONSTRAINTS.md, not from the core): the estimate held as the input disturbance
+    B (CB)^-1 cd, the reference extrapolated with its last increment."""
+    d = c.diagnostics()
+    A, B, C = (np.asarray(d[k]) for k in ("A", "B", "C"))
+    cfg = c.config
+    l1, l2, alpha, scale = cfg["lambda1"], cfg["lambda2"], cfg["alpha"], cfg["integral_scale"]
+    nc = cfg["Nc"] or cfg["N"]
+    CB, CA = C @ B, C @ A
+    CBi = np.linalg.inv(CB)
+    yr0, yr1 = C @ np.asarray(r, float), C @ np.asarray(rn, float)
+    step = yr1 - yr0
+    x = np.asarray(s0, float)
+    e = C @ x - yr0
+    h = l1 * e + l2 * f_prev
+    f = f_prev + scale * _sig(e, alpha)
+    u = CBi @ (h / l1 - (l2 / l1) * f + yr1 - CA @ x - cd)
+    out = [u]
+    for k in range(1, nc):
+        x = A @ x + B @ (u + CBi @ cd)
+        e = C @ x - (yr1 + (k - 1) * step)
+        h = l1 * e + l2 * f
+        f = f + scale * _sig(e, alpha)
+        u = CBi @ (h / l1 - (l2 / l1) * f + (yr1 + k * step) - CA @ x - cd)
+        out.append(u)
+    return np.array(out)
+
+
+def test_nominal_keyword_is_validated_and_listed_by_the_core():
+    assert _core.NOMINAL_SEQUENCES == ("frozen", "rolled")
+    assert "nominal" in ditsmpc.METHODS["ditsmpc"] and "nominal" not in ditsmpc.METHODS["ctc"]
+    assert Controller.stable("ditsmpc").config["nominal"] == "frozen"
+    with pytest.raises(ditsmpc.ParameterError, match="^nominal"):
+        Controller.stable("ditsmpc", nominal="rolled", **LIMITS)
+    with pytest.raises(ditsmpc.ParameterError, match="nominal"):
+        Controller.stable("ditsmpc", constrained=True, nominal="extrapolated", **LIMITS)
+    with pytest.raises(ditsmpc.ParameterError, match="nominal"):
+        Controller.stable("ctc", nominal="rolled")
+    c = Controller.stable("ditsmpc", constrained=True, nominal="rolled", **LIMITS)
+    assert c.config["nominal"] == "rolled"
+
+
+@pytest.mark.parametrize("nc", [10, 4])
+def test_the_rolled_nominal_sequence_equals_a_numpy_roll_forward(nc):
+    f_prev, cd = np.array([0.01, -0.02]), np.array([0.003, -0.002])
+    c = Controller.stable("ditsmpc", constrained=True, nominal="rolled", model="fixed", q0=[0.3, 0.8], Nc=nc,
+                          d_init=cd.tolist(), f_init=f_prev.tolist(), Y=1e-7, **LIMITS)
+    s0 = np.array([0.31, 0.79, 0.4, -0.3])
+    r, rn = [0.3, 0.8, 0.5, -0.2], [0.305, 0.798, 0.49, -0.21]
+    tau = c.step(s0, r, rn)
+    got = c.diagnostics()["nominal_u_eq"]
+    want = numpy_rolled_nominal(c, s0, r, rn, f_prev, cd)
+    assert got.shape == (nc, 2)
+    err = np.max(np.abs(got - want)) / np.max(np.abs(want))
+    assert err <= 1e-12, err
+    # The sequence moves (else the test would not tell rolled from frozen), and the applied torque
+    # keeps both limits around tau(-1) = G(q(0)).
+    assert np.max(np.abs(got - got[0])) > 1.0
+    g0 = c.plant.gravity(s0[:2])
+    assert np.all(np.abs(tau) <= np.array(LIMITS["tau_max"]) + 1e-9)
+    assert np.all(np.abs(tau - g0) <= np.array(LIMITS["dtau_max"]) * (1 + 1e-12))
+    # The frozen sequence is u_eq(t) repeated, the same u_eq(t) as the rolled one's first entry.
+    fz = Controller.stable("ditsmpc", constrained=True, model="fixed", q0=[0.3, 0.8], Nc=nc,
+                           d_init=cd.tolist(), f_init=f_prev.tolist(), Y=1e-7, **LIMITS)
+    fz.step(s0, r, rn)
+    np.testing.assert_array_equal(fz.diagnostics()["nominal_u_eq"], np.tile(got[0], (nc, 1)))
+
+
+def test_rolled_nominal_keeps_the_limits_and_equals_the_unconstrained_law_when_inactive():
+    sc = fast()
+    for y in (4500.0, 1e-7):
+        res = simulate(Controller.stable("ditsmpc", constrained=True, nominal="rolled", Y=y, **LIMITS), sc, 0)
+        assert res.success, res.message
+        assert res.active_constraints.max() > 0
+        assert np.max(np.abs(res.tau) - np.array(LIMITS["tau_max"])) <= 1e-9
+        assert np.all(np.abs(np.diff(res.tau, axis=0)) <= np.array(LIMITS["dtau_max"]) * (1 + 1e-12))
+    slow = fast(omega=0.5, duration=3.0)
+    a = simulate(Controller.stable("ditsmpc", Y=1e-7), slow, 1)
+    b = simulate(Controller.stable("ditsmpc", Y=1e-7, constrained=True, nominal="rolled",
+                                   tau_max=[1e6, 1e6], dtau_max=[1e6, 1e6]), slow, 1)
+    np.testing.assert_array_equal(a.tau, b.tau)
+    assert b.active_constraints.max() == 0

@@ -62,7 +62,7 @@ PUMA_DURATION = 6.0
 PUMA_SETTLING = 1.0
 PUMA_SIGMA = 0.1
 #: ``Y`` of the PUMA cells as multiples of its ``||lambda1 CB||^2`` (and Table 1's 4500).
-PUMA_Y_FACTORS = [1e3, 1e1, 1.0]
+PUMA_Y_FACTORS = [1e1, 1.0]
 #: The PUMA joints the rule limits (the arm joints); the wrist's gravity torques (< 0.03 N m)
 #: and peaks (about 0.1 N m) lie below the study's torque noise, so its joints get ``UNLIMITED``.
 PUMA_LIMITED = 3

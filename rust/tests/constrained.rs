@@ -338,28 +338,75 @@ fn arm(extra: &[(&str, serde_json::Value)]) -> Controller<Arm2, 2> {
 #[test]
 fn constrained_with_inactive_limits_equals_the_unconstrained_law_over_a_run() {
     let sc = sin_cos(r#""duration": 20.0, "torque_noise_sigma": 0.05"#);
-    let a = simulate(&arm(&[]), &sc, 3, true).unwrap();
-    let b = simulate(
-        &arm(&[
-            ("constrained", json!(true)),
-            ("tau_max", json!([1e6, 1e6])),
-            ("dtau_max", json!([1e6, 1e6])),
-        ]),
-        &sc,
-        3,
-        true,
-    )
-    .unwrap();
-    let (ta, tb) = (a.trajectory.unwrap(), b.trajectory.unwrap());
-    let worst = ta
-        .tau
-        .iter()
-        .zip(&tb.tau)
-        .map(|(x, y)| (x - y).abs() / x.abs().max(1e-300))
-        .fold(0.0, f64::max);
-    assert!(worst <= 1e-12, "relative torque difference {worst:e}");
-    assert_eq!(ta.tau, tb.tau, "bit for bit");
-    assert!(tb.active.iter().all(|&k| k == 0));
+    for (y, nominal) in [(4500.0, "frozen"), (4500.0, "rolled"), (1e-7, "rolled")] {
+        let a = simulate(&arm(&[("Y", json!(y))]), &sc, 3, true).unwrap();
+        let b = simulate(
+            &arm(&[
+                ("Y", json!(y)),
+                ("constrained", json!(true)),
+                ("nominal", json!(nominal)),
+                ("tau_max", json!([1e6, 1e6])),
+                ("dtau_max", json!([1e6, 1e6])),
+            ]),
+            &sc,
+            3,
+            true,
+        )
+        .unwrap();
+        let (ta, tb) = (a.trajectory.unwrap(), b.trajectory.unwrap());
+        let worst = ta
+            .tau
+            .iter()
+            .zip(&tb.tau)
+            .map(|(x, y)| (x - y).abs() / x.abs().max(1e-300))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-12, "{nominal}: relative torque difference {worst:e}");
+        assert_eq!(ta.tau, tb.tau, "{nominal}: bit for bit");
+        assert!(tb.active.iter().all(|&k| k == 0));
+    }
+}
+
+#[test]
+fn rolled_nominal_keeps_the_limits_and_restores_bit_for_bit() {
+    let sc = fast(1.5, r#""duration": 6.0, "torque_noise_sigma": 0.05"#);
+    let limits = [
+        ("constrained", json!(true)),
+        ("nominal", json!("rolled")),
+        ("tau_max", json!([260.0, 90.0])),
+        ("dtau_max", json!([20.0, 20.0])),
+    ];
+    for y in [4500.0, 1e-7] {
+        for solver in ["active_set", "clarabel"] {
+            let mut kw = limits.to_vec();
+            kw.extend([("Y", json!(y)), ("solver", json!(solver))]);
+            let run = simulate(&arm(&kw), &sc, 1, true).unwrap();
+            assert!(run.success, "{}", run.message);
+            let t = run.trajectory.unwrap();
+            assert!(t.active.iter().any(|&k| k > 0), "{solver}: no bound active");
+            for k in 0..t.tau.len() / 2 {
+                for (i, lim) in [260.0, 90.0].iter().enumerate() {
+                    assert!(t.tau[2 * k + i].abs() - lim <= 1e-9, "{solver}: torque");
+                    if k > 0 {
+                        let rate = (t.tau[2 * k + i] - t.tau[2 * (k - 1) + i]).abs();
+                        assert!(rate <= 20.0 * (1.0 + 1e-12), "{solver}: rate {rate}");
+                    }
+                }
+            }
+        }
+    }
+    // The rolled and frozen sequences give different closed loops on this reference at
+    // Table 1's Y (the rolled rows see the coming saturation), and the keyword survives the
+    // document.
+    let frozen = simulate(&arm(&[limits[0].clone(), limits[2].clone(), limits[3].clone()]), &sc, 1, false).unwrap();
+    let mut kw = limits.to_vec();
+    kw.push(("Y", json!(4500.0)));
+    let c = arm(&kw);
+    let rolled = simulate(&c, &sc, 1, false).unwrap();
+    assert_ne!(frozen.metrics.mse, rolled.metrics.mse);
+    let copy = Controller::<Arm2, 2>::from_document(c.document(true)).unwrap();
+    assert_eq!(copy, c);
+    let again = simulate(&copy, &sc, 1, false).unwrap();
+    assert_eq!(again.metrics.mse, rolled.metrics.mse);
 }
 
 #[test]
