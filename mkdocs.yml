@@ -116,6 +116,7 @@ nav:
       - Disturbance observers, PUMA 560 table: observers_puma_table.md
       - Constrained DITSMPC: CONSTRAINTS.md
       - Constrained DITSMPC, full table: constraints_table.md
+      - Constrained DITSMPC, PUMA 560 table: constraints_puma560_table.md
       - Flexible joints (compliance): COMPLIANCE.md
       - Flexible joints, full table: compliance_table.md
       - The study store: STORE.md

@@ -25,6 +25,7 @@ __all__ = [
     "Controller",
     "FlexibleJointArm",
     "ESTIMATORS",
+    "NOMINAL_SEQUENCES",
     "SerialArm",
     "MASTER_SEED",
     "MAX_THREADS",
