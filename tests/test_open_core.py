@@ -135,10 +135,10 @@ ALTERNATIVES = {
     "output_matrix": [[1.0, 0.0, 0.03, 0.0], [0.0, 1.0, 0.0, 0.03]],
     "beta": 0.05, "switching": "reaching", "reach_rate": 5.0, "reach_gain": 2e-3, "varsigma": 50.0,
     "Y": 100.0, "N": 5, "kp": 80.0, "kd": 15.0,
-    "dtau_max": [50.0, 40.0], "constrained": True, "Nc": 5, "solver": "clarabel",
+    "dtau_max": [50.0, 40.0], "constrained": True, "Nc": 5, "solver": "clarabel", "nominal": "rolled",
 }
 #: Keywords that apply only together with others (the others set in both controllers).
-COMPANIONS = {"solver": {"constrained": True}}
+COMPANIONS = {"solver": {"constrained": True}, "nominal": {"constrained": True}}
 
 
 @pytest.mark.parametrize("method", list(ditsmpc.METHODS))
