@@ -142,5 +142,10 @@ fn panda_closed_loop_step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, serial, panda_controller_step, panda_closed_loop_step);
+criterion_group!(
+    benches,
+    serial,
+    panda_controller_step,
+    panda_closed_loop_step
+);
 criterion_main!(benches);

@@ -85,11 +85,7 @@ fn main() -> ditsmpc::Result<()> {
     let mean_iter = iterations.iter().sum::<usize>() as f64 / calls as f64;
     let cap = iteration_cap(m);
     // Iterations of the calls that reached the optimum (the cut ones stop at the cap).
-    let mut solved: Vec<usize> = iterations
-        .iter()
-        .copied()
-        .filter(|&i| i < cap)
-        .collect();
+    let mut solved: Vec<usize> = iterations.iter().copied().filter(|&i| i < cap).collect();
     solved.sort_unstable();
     println!("active set, {calls} calls, 2 joints, N = Nc = 10 ({m} variables), H^-1 recomputed each call");
     println!(

@@ -15,7 +15,8 @@ use crate::error::{check_len, Error, Result};
 use crate::linear::{Dims, Discretize};
 use crate::monte_carlo::{monte_carlo, BatchControl};
 use crate::plant::{
-    full_state_from_slice, Arm2, FlexibleJointArm, Linearization, Pendulums, Plant, State,
+    full_state_from_slice, Arm2, FlexibleJointArm, HydraulicArm, Linearization, Pendulums, Plant,
+    State,
 };
 use crate::scenario::Scenario;
 use crate::serial::{AnySerialArm, SerialArm, SerialChain};
@@ -209,7 +210,11 @@ macro_rules! plants {
                 match self { $(AnyPlant::$variant(p) => {
                     let s = full_state_from_slice::<$n, $k>("s", s)?;
                     p.substeps(&s, dt, substeps)?;
-                    let x = p.step(&s, &vector::<$n>("tau", u)?, dt, substeps);
+                    let u = vector::<$n>("tau", u)?;
+                    let x = p.step(&s, &u, dt, substeps);
+                    if let Some(m) = p.step_error(&s, &u, dt, substeps) {
+                        return Err(Error::model("s", m));
+                    }
                     finite("s, tau", x.as_slice().to_vec())
                 })* }
             }
@@ -343,6 +348,7 @@ plants! {
     Serial7 => SerialArm<7>, 7, 2;
     Flexible1 => FlexibleJointArm<Pendulums<1>, 1>, 1, 4;
     Flexible2 => FlexibleJointArm<Arm2, 2>, 2, 4;
+    Hydraulic1 => HydraulicArm<Pendulums<1>, 1>, 1, 3;
 }
 
 /// `Pendulums` with `n_joints` joints (1..=7).
@@ -466,4 +472,45 @@ pub fn as_flexible(plant: &AnyPlant) -> Option<(AnyPlant, [Vec<f64>; 4], crate::
         }
         _ => return None,
     })
+}
+
+/// A hydraulic arm on `rigid` (compiled for one-joint `Pendulums`), its per-joint parameters in
+/// the order of `crate::plant::hydraulic::PARAMETERS`.
+pub fn hydraulic(
+    rigid: &AnyPlant,
+    values: &[Vec<f64>; 11],
+    model: crate::plant::HydraulicModel,
+) -> Result<AnyPlant> {
+    use crate::plant::hydraulic::PARAMETERS;
+    match rigid {
+        AnyPlant::Pendulums1(r) => {
+            let mut v = [SVector::<f64, 1>::zeros(); 11];
+            for (k, name) in PARAMETERS.iter().enumerate() {
+                v[k] = vector::<1>(name, &values[k])?;
+            }
+            Ok(AnyPlant::Hydraulic1(HydraulicArm::new(*r, v, model)?))
+        }
+        _ => Err(Error::parameter(
+            "rigid",
+            format!(
+                "a hydraulic arm is compiled in for Pendulums(1) only, got {} with {} joints",
+                rigid.kind(),
+                rigid.n_joints()
+            ),
+        )),
+    }
+}
+
+/// The rigid arm, the per-joint parameters and the model of a hydraulic arm, if `plant` is one.
+pub fn as_hydraulic(
+    plant: &AnyPlant,
+) -> Option<(AnyPlant, [Vec<f64>; 11], crate::plant::HydraulicModel)> {
+    match plant {
+        AnyPlant::Hydraulic1(p) => Some((
+            AnyPlant::Pendulums1(p.rigid),
+            p.values().map(|v| v.as_slice().to_vec()),
+            p.model,
+        )),
+        _ => None,
+    }
 }

@@ -663,6 +663,134 @@ class FlexibleJointArm(Plant):
     def model(self) -> str:
         """``"full"`` or ``"rigid"``: the linearization a controller uses."""
 
+class HydraulicArm(Plant):
+    """A valve-controlled rotary hydraulic actuator on each joint of a rigid arm: Merritt's
+    third-order model (H. E. Merritt, *Hydraulic Control Systems*, Wiley 1967, sections 3.2 and
+    5.2),
+
+    ``Q_L = C_d w x_v sqrt((P_s - sign(x_v) P_L) / rho)`` (critically lapped four-way valve),
+    ``(V_t / (4 beta_e)) P_L' = Q_L - C_tl P_L - D_m q'``,
+    ``M(q) q'' + C(q, q') q' + G(q) = D_m P_L - B_v q'``.
+
+    The spool dynamics are ignored (a servo valve is far faster than the load); the input is the
+    valve command ``u = x_v / x_max``, saturated at ``|u| <= 1`` by the plant (the spool's
+    travel: a physical limit, not an error). State ``s = [q, q', p]`` (``3 n_joints`` entries:
+    rad, rad/s and the load pressure ``p = P_L / 1e6`` in MPa). The model holds for both
+    chamber pressures in ``[0, P_s]``, i.e. ``|P_L| <= P_s``: the flow law's root is taken of
+    ``max(0, P_s - sign(x_v) P_L)`` (never negative); a ``step`` that ends outside the range
+    raises ``ModelError``, and a closed-loop run ends with ``success = False`` and a message.
+    ``jacobians`` is analytic; at the flow law's kink (``x_v = 0``, ``P_L != 0``) it takes the
+    mean of the two one-sided flow gains. ``step`` takes at least the RK4 substeps that keep
+    ``|lambda| h <= 0.2`` for a bound of the fastest mode (the hydraulic natural frequency
+    ``sqrt(4 beta_e D_m^2 / (V_t J))`` plus the pressure mode's rate). docs/COMPLIANCE.md
+    compares the designs on it.
+
+    Parameters
+    ----------
+    rigid : Pendulums, optional
+        The rigid links: a one-joint ``Pendulums`` (the one compiled in; default
+        ``Pendulums(1)``).
+    displacement : float or array_like, optional
+        ``D_m`` (m^3/rad), > 0; default 1e-5 (assumption: 100 N m at 10 MPa).
+    total_volume : float or array_like, optional
+        ``V_t``, both chambers and lines (m^3), > 0; default 1e-4 (assumption).
+    bulk_modulus : float or array_like, optional
+        Effective ``beta_e`` (Pa), > 0; default 7e8 (Merritt's design value, 1e5 psi).
+    leakage : float or array_like, optional
+        ``C_tl`` (m^3/(s Pa)), >= 0; default 1e-13 (assumption).
+    supply_pressure : float or array_like, optional
+        ``P_s`` (Pa), > 0; default 1e7 (assumption: 100 bar).
+    discharge_coefficient : float or array_like, optional
+        ``C_d``, > 0; default 0.61 (Merritt's sharp-edged orifice).
+    area_gradient : float or array_like, optional
+        ``w`` (m), > 0; default 6e-4 (assumption).
+    spool_travel : float or array_like, optional
+        ``x_max`` (m), > 0; default 5e-4 (assumption; no-load flow 1.2 l/min).
+    density : float or array_like, optional
+        ``rho`` (kg/m^3), > 0; default 870 (mineral oil).
+    friction : float or array_like, optional
+        Viscous ``B_v`` on the link (N m s/rad), >= 0; default 0.
+    pressure_loop : float or array_like, optional
+        Bandwidth ``omega_p`` (1/s), >= 0, of an inner pressure loop (design (d)): when > 0 the
+        input is a torque command ``tau`` and the valve command is the flow-law inversion of
+        ``Q* = D_m q' + C_tl P_L + (V_t / (4 beta_e)) omega_p (tau / D_m - P_L)``, saturated at
+        the travel, so that unsaturated ``P_L' = omega_p (tau / D_m - P_L)`` (idealised as
+        continuous). Default 0: no loop, the input is the valve command.
+    model : str, optional
+        The linearization a ``Controller`` on this plant uses: ``"full"`` (default, the
+        ``3 n_joints`` model) or ``"rigid"`` (the rigid arm driven by the torque command;
+        needs ``pressure_loop > 0``). The plant itself always integrates the full model.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive displacement, volume, bulk modulus, supply pressure or valve parameter,
+        a negative leakage, friction or loop bandwidth (named), an unknown ``model``,
+        ``model="rigid"`` without a pressure loop, or a rigid arm that is not compiled in.
+
+    Examples
+    --------
+    >>> p = HydraulicArm(leakage=0.0)
+    >>> s, u = p.equilibrium([0.0])
+    >>> s, u
+    (array([0.  , 0.  , 0.98]), array([0.]))
+    """
+    def __new__(
+        cls,
+        rigid: Optional[Plant] = None,
+        displacement: Optional[Union[float, _ArrayLike]] = None,
+        total_volume: Optional[Union[float, _ArrayLike]] = None,
+        bulk_modulus: Optional[Union[float, _ArrayLike]] = None,
+        leakage: Optional[Union[float, _ArrayLike]] = None,
+        supply_pressure: Optional[Union[float, _ArrayLike]] = None,
+        discharge_coefficient: Optional[Union[float, _ArrayLike]] = None,
+        area_gradient: Optional[Union[float, _ArrayLike]] = None,
+        spool_travel: Optional[Union[float, _ArrayLike]] = None,
+        density: Optional[Union[float, _ArrayLike]] = None,
+        friction: Optional[Union[float, _ArrayLike]] = None,
+        pressure_loop: Optional[Union[float, _ArrayLike]] = None,
+        model: Optional[str] = None,
+    ) -> HydraulicArm: ...
+    @property
+    def rigid(self) -> Plant:
+        """The rigid links (a new object)."""
+    @property
+    def displacement(self) -> _Array:
+        """``D_m`` per joint (m^3/rad)."""
+    @property
+    def total_volume(self) -> _Array:
+        """``V_t`` per joint (m^3)."""
+    @property
+    def bulk_modulus(self) -> _Array:
+        """``beta_e`` per joint (Pa)."""
+    @property
+    def leakage(self) -> _Array:
+        """``C_tl`` per joint (m^3/(s Pa))."""
+    @property
+    def supply_pressure(self) -> _Array:
+        """``P_s`` per joint (Pa)."""
+    @property
+    def discharge_coefficient(self) -> _Array:
+        """``C_d`` per joint."""
+    @property
+    def area_gradient(self) -> _Array:
+        """``w`` per joint (m)."""
+    @property
+    def spool_travel(self) -> _Array:
+        """``x_max`` per joint (m)."""
+    @property
+    def density(self) -> _Array:
+        """``rho`` per joint (kg/m^3)."""
+    @property
+    def friction(self) -> _Array:
+        """``B_v`` per joint (N m s/rad)."""
+    @property
+    def pressure_loop(self) -> _Array:
+        """``omega_p`` per joint (1/s); 0: no inner loop."""
+    @property
+    def model(self) -> str:
+        """``"full"`` or ``"rigid"``: the linearization a controller uses."""
+
 @final
 class Controller:
     """One of the registered control laws (``ditsmpc.METHODS``) with its own memory, for any

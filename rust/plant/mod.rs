@@ -14,10 +14,12 @@
 
 mod arm2;
 pub mod flexible;
+pub mod hydraulic;
 mod pendulums;
 
 pub use arm2::Arm2;
 pub use flexible::{FlexModel, FlexibleBase, FlexibleJointArm};
+pub use hydraulic::{HydraulicArm, HydraulicBase, HydraulicModel};
 pub use pendulums::Pendulums;
 
 use nalgebra::{SMatrix, SVector};
@@ -205,6 +207,18 @@ pub trait Plant<const N: usize, const K: usize>:
     /// `requested`.
     fn substeps(&self, _s: &FullState<N, K>, _dt: f64, requested: usize) -> Result<usize> {
         Ok(requested)
+    }
+
+    /// Why `step` from `s` returned a non-finite state, when the plant knows (a state that left
+    /// its physical range); called only after such a step. Default: `None`.
+    fn step_error(
+        &self,
+        _s: &FullState<N, K>,
+        _u: &SVector<f64, N>,
+        _dt: f64,
+        _substeps: usize,
+    ) -> Option<String> {
+        None
     }
 
     /// Classical fourth-order Runge-Kutta over `dt`, in `substeps` equal steps, input held.

@@ -14,7 +14,7 @@ use crate::plant::FlexModel;
 pub struct PyFlexibleJointArm;
 
 /// A per-joint parameter: a real number (every joint) or an array of `n` entries.
-fn per_joint(
+pub(super) fn per_joint(
     name: &str,
     obj: Option<&Bound<'_, PyAny>>,
     n: usize,

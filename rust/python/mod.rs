@@ -7,6 +7,7 @@ mod checks;
 mod controller;
 mod convert;
 mod flexible;
+mod hydraulic;
 mod plant;
 mod qp;
 mod serial;
@@ -29,6 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plant::PyArm2>()?;
     m.add_class::<plant::PyPendulums>()?;
     m.add_class::<flexible::PyFlexibleJointArm>()?;
+    m.add_class::<hydraulic::PyHydraulicArm>()?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<serial::PySerialArm>()?;
     m.add_function(wrap_pyfunction!(plant::zoh, m)?)?;

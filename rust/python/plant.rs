@@ -39,6 +39,11 @@ pub fn wrap_plant(py: Python<'_>, plant: AnyPlant) -> PyResult<Bound<'_, PyAny>>
             PyClassInitializer::from(base).add_subclass(super::flexible::PyFlexibleJointArm),
         )?
         .into_any(),
+        AnyPlant::Hydraulic1(_) => Bound::new(
+            py,
+            PyClassInitializer::from(base).add_subclass(super::hydraulic::PyHydraulicArm),
+        )?
+        .into_any(),
         _ => Bound::new(py, PyClassInitializer::from(base).add_subclass(PyPendulums))?.into_any(),
     };
     Ok(obj)
@@ -239,6 +244,8 @@ impl PyPlant {
             .map_err(|e| match e {
                 // A plant that refuses `dt` (a flexible joint's fastest mode) says why.
                 Error::Parameter { ref name, .. } if name == "Ts" => to_py(e),
+                // A plant whose state left its physical range (a hydraulic arm's pressure).
+                Error::Model { .. } => to_py(e),
                 _ => to_py(Error::parameter(
                     "s, tau, dt",
                     "the result is not finite (the inputs are too large)",
@@ -316,6 +323,7 @@ impl PyPlant {
         let name = match self.inner {
             AnyPlant::Arm2(_) => "Arm2".to_string(),
             AnyPlant::Flexible1(_) | AnyPlant::Flexible2(_) => "FlexibleJointArm".to_string(),
+            AnyPlant::Hydraulic1(_) => "HydraulicArm".to_string(),
             _ if crate::dynamic::as_serial(&self.inner).is_some() => {
                 return format!("SerialArm(n_joints={})", self.inner.n_joints())
             }

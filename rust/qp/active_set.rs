@@ -490,4 +490,3 @@ fn backward(cholt: &[f64], mc: usize, w: usize, tmp: &[f64], out: &mut [f64]) {
         out[k] = v / cholt[k * mc + k];
     }
 }
-

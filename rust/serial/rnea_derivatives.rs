@@ -27,7 +27,6 @@
 //! `accel_jacobians` needs one pass of kinematics (one sine and cosine per joint) for `M`, `q''`
 //! and the derivatives. Cost on the Panda: `benches/serial.rs`; no allocation.
 
-
 #![allow(clippy::needless_range_loop)] // index recursions over parent/child bodies
 
 use nalgebra::{Cholesky, Const, Matrix3, SMatrix, SVector, Vector3, Vector6};
@@ -97,7 +96,10 @@ impl Body {
     #[inline]
     fn mul(&self, x: &Vector6<f64>) -> Vector6<f64> {
         let (w, v) = (top(x), bottom(x));
-        stack(&(self.j * w + self.h.cross(&v)), &(v * self.m - self.h.cross(&w)))
+        stack(
+            &(self.j * w + self.h.cross(&v)),
+            &(v * self.m - self.h.cross(&w)),
+        )
     }
     #[inline]
     fn add(&mut self, o: &Self) {

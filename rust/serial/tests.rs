@@ -151,8 +151,14 @@ fn analytic_derivatives_equal_dual<const N: usize>(arm: &SerialArm<N>, seed: &mu
         let (dq_ref, dv_ref) = arm.rnea_derivatives_dual(&q, &dq, &ddq);
         let sq = dq_ref.abs().max().max(1e-300);
         let sv = dv_ref.abs().max().max(1e-300);
-        assert!((aq - dq_ref).abs().max() <= 1e-12 * sq, "d/dq {aq} {dq_ref}");
-        assert!((av - dv_ref).abs().max() <= 1e-12 * sv, "d/dq' {av} {dv_ref}");
+        assert!(
+            (aq - dq_ref).abs().max() <= 1e-12 * sq,
+            "d/dq {aq} {dq_ref}"
+        );
+        assert!(
+            (av - dv_ref).abs().max() <= 1e-12 * sv,
+            "d/dq' {av} {dv_ref}"
+        );
         // The fused pass of accel_jacobians: its M, q'' and Jacobians against CRBA, the
         // Cholesky forward dynamics and -M^-1 times the dual derivatives.
         let tau = random::<N>(seed, 20.0);
@@ -173,7 +179,12 @@ fn analytic_derivatives_equal_dual<const N: usize>(arm: &SerialArm<N>, seed: &mu
 #[test]
 fn analytic_rnea_derivatives_equal_dual_numbers() {
     let mut seed = 11;
-    for chain in [robots::panda(), robots::ur5(), robots::puma560(), robots::puma560_geared()] {
+    for chain in [
+        robots::panda(),
+        robots::ur5(),
+        robots::puma560(),
+        robots::puma560_geared(),
+    ] {
         let mut chain = chain.unwrap();
         let n = chain.n_joints();
         for (k, l) in chain.links.iter_mut().enumerate() {

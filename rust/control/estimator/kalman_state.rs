@@ -414,7 +414,14 @@ impl<const N: usize, const K: usize> Estimator<N, K> for KalmanState<N, K> {
     fn check(&self, shared: &SharedConfig) -> Result<()> {
         let fresh = <Self as Estimator<N, K>>::new(shared)?;
         if (self.qs, self.qd, self.r, self.p0, self.steady, self.initial)
-            != (fresh.qs, fresh.qd, fresh.r, fresh.p0, fresh.steady, fresh.initial)
+            != (
+                fresh.qs,
+                fresh.qd,
+                fresh.r,
+                fresh.p0,
+                fresh.steady,
+                fresh.initial,
+            )
         {
             return Err(Error::parameter(
                 "memory.estimator",
@@ -432,7 +439,11 @@ impl<const N: usize, const K: usize> Estimator<N, K> for KalmanState<N, K> {
             .current
             .iter()
             .chain(self.predicted.iter().flat_map(|p| p.iter()))
-            .chain(self.prior.iter().flat_map(|(s, d)| s.iter().chain(d.iter())))
+            .chain(
+                self.prior
+                    .iter()
+                    .flat_map(|(s, d)| s.iter().chain(d.iter())),
+            )
             .chain(self.filter.iter().flat_map(|f| f.values()))
             .chain(self.filtered.iter().flat_map(|s| s.iter()));
         crate::error::check_finite("memory.estimator", values)
@@ -483,7 +494,9 @@ mod sq {
                 v.len()
             )));
         }
-        Ok(std::array::from_fn(|i| std::array::from_fn(|j| v[i * K + j])))
+        Ok(std::array::from_fn(|i| {
+            std::array::from_fn(|j| v[i * K + j])
+        }))
     }
 }
 
@@ -504,7 +517,10 @@ mod line {
     ) -> Result<[T; K], D::Error> {
         let v = Vec::<T>::deserialize(d)?;
         if v.len() != K {
-            return Err(D::Error::custom(format!("expected {K} blocks, got {}", v.len())));
+            return Err(D::Error::custom(format!(
+                "expected {K} blocks, got {}",
+                v.len()
+            )));
         }
         Ok(std::array::from_fn(|i| v[i]))
     }
@@ -527,7 +543,12 @@ mod tests {
         for (qs, qd, r) in [(1e-12, 1e-2, 1e-8), (1e-10, 1e-6, 1e-6), (1e-8, 1.0, 1e-10)] {
             let f = Filter::steady(&d, qs, qd, r).unwrap();
             let g = Filter::predict(f.posterior(), &d, qs, qd, r).unwrap();
-            let scale = f.pss.iter().flatten().map(|m| m.amax()).fold(f.pdd.amax(), f64::max);
+            let scale = f
+                .pss
+                .iter()
+                .flatten()
+                .map(|m| m.amax())
+                .fold(f.pdd.amax(), f64::max);
             let change = f
                 .pss
                 .iter()
@@ -535,7 +556,10 @@ mod tests {
                 .zip(g.pss.iter().flatten())
                 .map(|(a, b)| (a - b).amax())
                 .fold((f.pdd - g.pdd).amax(), f64::max);
-            assert!(change <= 1e-13 * scale, "{qs} {qd} {r}: {change} vs {scale}");
+            assert!(
+                change <= 1e-13 * scale,
+                "{qs} {qd} {r}: {change} vs {scale}"
+            );
         }
     }
 }
