@@ -195,3 +195,33 @@ def test_it_moves_as_json_and_pickles_with_its_class():
     assert ditsmpc.Plant.from_json(p.to_json()) == p
     assert type(p.rigid) is Pendulums and p.n_states == 3 and p.kind == "hydraulic_pendulums"
     np.testing.assert_array_equal(p.bulk_modulus, [3e8])
+
+
+def test_negative_control_b_diverges_as_its_diagnostics_predict_and_the_surface_c_does_not():
+    from ditsmpc.batch import monte_carlo
+    from ditsmpc.study_hydraulic import SURFACE_WEIGHTS, controller, q_start, scenario
+
+    # Aerated oil (beta_e = 1e8 Pa): the law on the full model with the link output.
+    full = controller("full", bulk_modulus=1e8)
+    assert np.abs(full.diagnostics(q_start())["zero_dynamics"]).max() > 1.0
+    res = monte_carlo(full, scenario(), 10, progress=False)
+    assert res.divergence_rate == 1.0
+    one = simulate(full, scenario(), seed=0)
+    assert not one.success and "diverged" in one.message and np.isfinite(one.mse)
+    # (c): the regular-form surface; its zeros from the Rosenbrock pencil (scipy) are inside the
+    # unit circle and equal the diagnostics'; no seed diverges.
+    surface = controller("surface", bulk_modulus=1e8)
+    p = surface.plant
+    s, u = p.equilibrium(q_start())
+    a, b = p.discretize(s, u, 0.01)
+    from ditsmpc.study_compliance import sliding_surface
+
+    c = sliding_surface(a, b, np.array(SURFACE_WEIGHTS))
+    lhs = np.block([[a, b], [c, np.zeros((1, 1))]])
+    rhs = np.block([[np.eye(3), np.zeros((3, 1))], [np.zeros((1, 4))]])
+    ref = eigvals(lhs, rhs)
+    ref = ref[np.isfinite(ref)]
+    zd = np.asarray(surface.diagnostics(q_start())["zero_dynamics"])
+    np.testing.assert_allclose(np.sort(np.abs(zd)), np.sort(np.abs(ref)), rtol=1e-6)
+    assert np.abs(zd).max() < 1.0
+    assert monte_carlo(surface, scenario(), 10, progress=False).divergence_rate == 0.0

@@ -24,6 +24,7 @@ __all__ = [
     "Arm2",
     "Controller",
     "FlexibleJointArm",
+    "HydraulicArm",
     "ESTIMATORS",
     "SerialArm",
     "MASTER_SEED",
@@ -663,6 +664,7 @@ class FlexibleJointArm(Plant):
     def model(self) -> str:
         """``"full"`` or ``"rigid"``: the linearization a controller uses."""
 
+@final
 class HydraulicArm(Plant):
     """A valve-controlled rotary hydraulic actuator on each joint of a rigid arm: Merritt's
     third-order model (H. E. Merritt, *Hydraulic Control Systems*, Wiley 1967, sections 3.2 and

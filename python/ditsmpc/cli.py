@@ -38,12 +38,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     st = sub.add_parser("study", help="studies beyond the paper: 'serial' (every law on the PUMA 560 and the Panda), "
                         "'observers' (every law x every disturbance estimator x seven disturbance classes), "
                         "'constraints' (limits inside DITSMPC's QP against clipping, docs/CONSTRAINTS.md), "
-                        "'compliance' (the designs on the flexible-joint arm as the stiffness falls, docs/COMPLIANCE.md)")
+                        "'compliance' (the designs on the flexible-joint arm as the stiffness falls and on the hydraulic arm "
+                        "as the bulk modulus and the supply pressure fall, docs/COMPLIANCE.md)")
     st.add_argument("name", choices=["serial", "observers", "constraints", "compliance"])
     st.add_argument("--estimate-seeds", type=int, default=20, help="observers: seeds replayed for the estimate's own error (default 20)")
     st.add_argument("--out", default="docs", help="output folder of the table, results and figures (default: docs)")
     st.add_argument("--seeds", type=int, default=1000)
     st.add_argument("--no-figures", action="store_true")
+    st.add_argument("--plant", choices=["flexible", "hydraulic", "both"], default="both",
+                    help="compliance: the flexible-joint arm, the hydraulic arm or both (default)")
     st.add_argument("--robot", choices=["arm2", "puma560"], default="arm2",
                     help="observers: the 2-DOF arm (default) or the geared PUMA 560 section")
     args = parser.parse_args(argv)
@@ -75,10 +78,18 @@ def main(argv: Optional[List[str]] = None) -> int:
         if args.name == "compliance":
             from ditsmpc import study_compliance
 
-            start = time.perf_counter()
-            rows = study_compliance.main(args.out, args.seeds, progress=True)
-            print(study_compliance.table(rows))
-            print(f"wrote {args.out}/compliance_table.md, compliance_results.json in {time.perf_counter() - start:.1f} s")
+            if args.plant in ("flexible", "both"):
+                start = time.perf_counter()
+                rows = study_compliance.main(args.out, args.seeds, progress=True)
+                print(study_compliance.table(rows))
+                print(f"wrote {args.out}/compliance_table.md, compliance_results.json in {time.perf_counter() - start:.1f} s")
+            if args.plant in ("hydraulic", "both"):
+                from ditsmpc import study_hydraulic
+
+                start = time.perf_counter()
+                rows = study_hydraulic.main(args.out, args.seeds, progress=True)
+                print(study_hydraulic.table(rows))
+                print(f"wrote {args.out}/hydraulic_table.md, hydraulic_results.json in {time.perf_counter() - start:.1f} s")
             return 0
         from ditsmpc import study_serial
 
