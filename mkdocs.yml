@@ -118,6 +118,7 @@ nav:
       - Constrained DITSMPC, full table: constraints_table.md
       - Flexible joints (compliance): COMPLIANCE.md
       - Flexible joints, full table: compliance_table.md
+      - Hydraulic arm, full table: hydraulic_table.md
       - The study store: STORE.md
       - Embedding (C, C++): EMBEDDING.md
       - Benchmarks: BENCHMARKS.md
