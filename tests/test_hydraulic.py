@@ -225,3 +225,22 @@ def test_negative_control_b_diverges_as_its_diagnostics_predict_and_the_surface_
     np.testing.assert_allclose(np.sort(np.abs(zd)), np.sort(np.abs(ref)), rtol=1e-6)
     assert np.abs(zd).max() < 1.0
     assert monte_carlo(surface, scenario(), 10, progress=False).divergence_rate == 0.0
+
+
+def test_the_plant_chooses_its_substeps_and_refuses_what_it_cannot_integrate():
+    p = HydraulicArm(friction=0.5, pressure_loop=50.0)
+    s, u = np.array([0.2, 0.3, 1.0]), np.array([10.0])
+    # The stated bound, written out: omega_h + (4 beta_e / V_t)(C_tl + g_p) + B_v / J + omega_p,
+    # g_p the full-open valve's flow-pressure gain 1 % of P_s from the limit.
+    c = 4 * p.bulk_modulus[0] / p.total_volume[0]
+    mu = np.trace(np.linalg.inv(p.mass_matrix(s[:1])))
+    g_p = valve_coefficient(p) / (2 * np.sqrt(0.01 * p.supply_pressure[0]))
+    rho = np.sqrt(c * p.displacement[0] ** 2 * mu) + c * (p.leakage[0] + g_p) + p.friction[0] * mu + p.pressure_loop[0]
+    n = int(np.ceil(0.01 * rho / 0.2))
+    assert n > 1
+    np.testing.assert_array_equal(p.step(s, u, 0.01), p.step(s, u, 0.01, n))
+    np.testing.assert_array_equal(p.step(s, u, 0.01, 1), p.step(s, u, 0.01, n))
+    assert not np.array_equal(p.step(s, u, 0.01, n + 1), p.step(s, u, 0.01, n))
+    stiff = HydraulicArm(bulk_modulus=1e20)
+    with pytest.raises(ditsmpc.ParameterError, match=r"^Ts: .*fastest mode"):
+        stiff.step(stiff.equilibrium([0.0])[0], [0.0], 0.01)
