@@ -349,6 +349,7 @@ plants! {
     Flexible1 => FlexibleJointArm<Pendulums<1>, 1>, 1, 4;
     Flexible2 => FlexibleJointArm<Arm2, 2>, 2, 4;
     Hydraulic1 => HydraulicArm<Pendulums<1>, 1>, 1, 3;
+    Hydraulic2 => HydraulicArm<Arm2, 2>, 2, 3;
 }
 
 /// `Pendulums` with `n_joints` joints (1..=7).
@@ -474,31 +475,39 @@ pub fn as_flexible(plant: &AnyPlant) -> Option<(AnyPlant, [Vec<f64>; 4], crate::
     })
 }
 
-/// A hydraulic arm on `rigid` (compiled for one-joint `Pendulums`), its per-joint parameters in
-/// the order of `crate::plant::hydraulic::PARAMETERS`.
+/// A hydraulic arm on `rigid` (compiled for `Arm2` and one-joint `Pendulums`), its per-joint
+/// parameters in the order of `crate::plant::hydraulic::PARAMETERS`.
 pub fn hydraulic(
     rigid: &AnyPlant,
     values: &[Vec<f64>; 11],
     model: crate::plant::HydraulicModel,
 ) -> Result<AnyPlant> {
-    use crate::plant::hydraulic::PARAMETERS;
-    match rigid {
-        AnyPlant::Pendulums1(r) => {
-            let mut v = [SVector::<f64, 1>::zeros(); 11];
-            for (k, name) in PARAMETERS.iter().enumerate() {
-                v[k] = vector::<1>(name, &values[k])?;
-            }
-            Ok(AnyPlant::Hydraulic1(HydraulicArm::new(*r, v, model)?))
+    fn make<R: crate::plant::HydraulicBase<N>, const N: usize>(
+        rigid: &R,
+        values: &[Vec<f64>; 11],
+        model: crate::plant::HydraulicModel,
+    ) -> Result<HydraulicArm<R, N>> {
+        use crate::plant::hydraulic::PARAMETERS;
+        let mut v = [SVector::<f64, N>::zeros(); 11];
+        for (k, name) in PARAMETERS.iter().enumerate() {
+            v[k] = vector::<N>(name, &values[k])?;
         }
-        _ => Err(Error::parameter(
-            "rigid",
-            format!(
-                "a hydraulic arm is compiled in for Pendulums(1) only, got {} with {} joints",
-                rigid.kind(),
-                rigid.n_joints()
-            ),
-        )),
+        HydraulicArm::new(rigid.clone(), v, model)
     }
+    Ok(match rigid {
+        AnyPlant::Arm2(r) => AnyPlant::Hydraulic2(make(r, values, model)?),
+        AnyPlant::Pendulums1(r) => AnyPlant::Hydraulic1(make(r, values, model)?),
+        _ => {
+            return Err(Error::parameter(
+                "rigid",
+                format!(
+                    "a hydraulic arm is compiled in for Arm2 and Pendulums(1) only, got {} with {} joints",
+                    rigid.kind(),
+                    rigid.n_joints()
+                ),
+            ))
+        }
+    })
 }
 
 /// The rigid arm, the per-joint parameters and the model of a hydraulic arm, if `plant` is one.
@@ -508,6 +517,11 @@ pub fn as_hydraulic(
     match plant {
         AnyPlant::Hydraulic1(p) => Some((
             AnyPlant::Pendulums1(p.rigid),
+            p.values().map(|v| v.as_slice().to_vec()),
+            p.model,
+        )),
+        AnyPlant::Hydraulic2(p) => Some((
+            AnyPlant::Arm2(p.rigid.clone()),
             p.values().map(|v| v.as_slice().to_vec()),
             p.model,
         )),

@@ -689,8 +689,8 @@ class HydraulicArm(Plant):
 
     Parameters
     ----------
-    rigid : Pendulums, optional
-        The rigid links: a one-joint ``Pendulums`` (the one compiled in; default
+    rigid : Arm2 or Pendulums, optional
+        The rigid links: ``Arm2`` or a one-joint ``Pendulums`` (the two compiled in; default
         ``Pendulums(1)``).
     displacement : float or array_like, optional
         ``D_m`` (m^3/rad), > 0; default 1e-5 (assumption: 100 N m at 10 MPa).

@@ -241,7 +241,7 @@ impl_discretize!(
 // Flexible-joint arms (`K = 4`: `[q, theta, q', theta']`).
 impl_discretize!((1, 4) => (4, 5), (2, 4) => (8, 10));
 // Hydraulic arms (`K = 3`: `[q, q', P_L]`).
-impl_discretize!((1, 3) => (3, 4));
+impl_discretize!((1, 3) => (3, 4), (2, 3) => (6, 8));
 
 #[cfg(test)]
 mod tests {

@@ -75,6 +75,10 @@ pub trait HydraulicBase<const N: usize>: RigidArm<N> {
     const HYDRAULIC_KIND: &'static str;
 }
 
+impl HydraulicBase<2> for super::Arm2 {
+    const HYDRAULIC_KIND: &'static str = "hydraulic_arm2";
+}
+
 impl<const N: usize> HydraulicBase<N> for super::Pendulums<N> {
     const HYDRAULIC_KIND: &'static str = "hydraulic_pendulums";
 }

@@ -1,5 +1,5 @@
 //! `HydraulicArm` for Python: valve-controlled rotary actuators (rust/plant/hydraulic.rs) on a
-//! one-joint `Pendulums`.
+//! rigid arm (`Arm2` or a one-joint `Pendulums`).
 
 use pyo3::prelude::*;
 

@@ -39,7 +39,7 @@ pub fn wrap_plant(py: Python<'_>, plant: AnyPlant) -> PyResult<Bound<'_, PyAny>>
             PyClassInitializer::from(base).add_subclass(super::flexible::PyFlexibleJointArm),
         )?
         .into_any(),
-        AnyPlant::Hydraulic1(_) => Bound::new(
+        AnyPlant::Hydraulic1(_) | AnyPlant::Hydraulic2(_) => Bound::new(
             py,
             PyClassInitializer::from(base).add_subclass(super::hydraulic::PyHydraulicArm),
         )?
@@ -323,7 +323,7 @@ impl PyPlant {
         let name = match self.inner {
             AnyPlant::Arm2(_) => "Arm2".to_string(),
             AnyPlant::Flexible1(_) | AnyPlant::Flexible2(_) => "FlexibleJointArm".to_string(),
-            AnyPlant::Hydraulic1(_) => "HydraulicArm".to_string(),
+            AnyPlant::Hydraulic1(_) | AnyPlant::Hydraulic2(_) => "HydraulicArm".to_string(),
             _ if crate::dynamic::as_serial(&self.inner).is_some() => {
                 return format!("SerialArm(n_joints={})", self.inner.n_joints())
             }
