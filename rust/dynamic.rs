@@ -521,7 +521,7 @@ pub fn as_hydraulic(
             p.model,
         )),
         AnyPlant::Hydraulic2(p) => Some((
-            AnyPlant::Arm2(p.rigid.clone()),
+            AnyPlant::Arm2(p.rigid),
             p.values().map(|v| v.as_slice().to_vec()),
             p.model,
         )),
