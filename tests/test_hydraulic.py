@@ -11,7 +11,7 @@ from scipy.linalg import eigvals
 from scipy.signal import cont2discrete
 
 import ditsmpc
-from ditsmpc import Arm2, Controller, HydraulicArm, Pendulums, Scenario, Sinusoids, simulate
+from ditsmpc import Controller, HydraulicArm, Pendulums, Scenario, Sinusoids, simulate
 
 MPA = 1e6
 
@@ -183,7 +183,7 @@ def test_bad_parameters_raise_parameter_error_naming_them():
     with pytest.raises(ditsmpc.ParameterError, match="^model.*pressure_loop"):
         HydraulicArm(model="rigid")
     with pytest.raises(ditsmpc.ParameterError, match="^rigid"):
-        HydraulicArm(Arm2())
+        HydraulicArm(Pendulums(3))
     with pytest.raises(ValueError, match="^bulk_modulus"):
         HydraulicArm(bulk_modulus=[1e9, 1e9])
 

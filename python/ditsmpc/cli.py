@@ -47,6 +47,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     st.add_argument("--no-figures", action="store_true")
     st.add_argument("--plant", choices=["flexible", "hydraulic", "both"], default="both",
                     help="compliance: the flexible-joint arm, the hydraulic arm or both (default)")
+    st.add_argument("--arm", choices=["pendulum", "arm2"], default="pendulum",
+                    help="compliance, hydraulic: the links, a one-joint pendulum (default) or the 2-DOF arm")
+    st.add_argument("--laws", nargs="+", choices=["ditsmc", "aditsmc", "ditsmpc"], default=["ditsmpc"],
+                    help="compliance: the laws of the designs (default ditsmpc)")
+    st.add_argument("--cells", nargs="+", type=float, default=None,
+                    help="compliance: a subset of the sweep (flexible: omega Ts values; hydraulic: bulk moduli "
+                         "and supply pressures in Pa, each matched to its own list)")
     st.add_argument("--robot", choices=["arm2", "puma560"], default="arm2",
                     help="observers: the 2-DOF arm (default) or the geared PUMA 560 section")
     args = parser.parse_args(argv)
@@ -80,16 +87,20 @@ def main(argv: Optional[List[str]] = None) -> int:
 
             if args.plant in ("flexible", "both"):
                 start = time.perf_counter()
-                rows = study_compliance.main(args.out, args.seeds, progress=True)
+                rows = study_compliance.main(args.out, args.seeds, progress=True, laws=args.laws,
+                                             **({} if args.cells is None else {"omega_ts": args.cells}))
                 print(study_compliance.table(rows))
-                print(f"wrote {args.out}/compliance_table.md, compliance_results.json in {time.perf_counter() - start:.1f} s")
+                stem = study_compliance.stem(args.laws)
+                print(f"wrote {args.out}/{stem}_table.md, {stem}_results.json in {time.perf_counter() - start:.1f} s")
             if args.plant in ("hydraulic", "both"):
                 from ditsmpc import study_hydraulic
 
                 start = time.perf_counter()
-                rows = study_hydraulic.main(args.out, args.seeds, progress=True)
+                rows = study_hydraulic.main(args.out, args.seeds, progress=True, arm=args.arm, laws=args.laws,
+                                            plants=study_hydraulic.subset(args.cells, args.arm))
                 print(study_hydraulic.table(rows))
-                print(f"wrote {args.out}/hydraulic_table.md, hydraulic_results.json in {time.perf_counter() - start:.1f} s")
+                stem = study_hydraulic.stem(args.arm, args.laws)
+                print(f"wrote {args.out}/{stem}_table.md, {stem}_results.json in {time.perf_counter() - start:.1f} s")
             return 0
         from ditsmpc import study_serial
 

@@ -54,6 +54,7 @@ OMEGA_TS = [0.05, 0.1, 0.3, 1.0, 2.0, 3.0, 10.0, 30.0]
 DESIGNS = ["rigid", "full", "surface", "composite"]
 #: Weights of the surface's LQ design on ``[q, theta, q', theta']`` (per joint).
 SURFACE_WEIGHTS = (1.0, 1e-2, 1e-3, 1e-5)
+LAWS = ["ditsmpc"]
 
 
 def scenario(sigma: float = SIGMA, duration: float = DURATION) -> Scenario:
@@ -110,26 +111,26 @@ def sliding_surface(a: np.ndarray, b: np.ndarray, weights: np.ndarray) -> np.nda
     return np.linalg.solve(c[:, :m], c)
 
 
-def controller(design: str, omega_ts: float) -> Controller:
+def controller(design: str, omega_ts: float, law: str = "ditsmpc") -> Controller:
     if design in ("rigid", "composite"):
         kv = 0.0
         if design == "composite":
             p0 = plant_for(omega_ts)
             kv = np.maximum(2.0 * ZETA_V * np.sqrt(p0.stiffness * p0.rotor_inertia) - p0.damping, 0.0)
-        return Controller.stable("ditsmpc", plant_for(omega_ts, model="rigid", deflection_damping=kv))
+        return Controller.stable(law, plant_for(omega_ts, model="rigid", deflection_damping=kv))
     plant = plant_for(omega_ts)
     if design == "full":
-        return Controller.stable("ditsmpc", plant)
+        return Controller.stable(law, plant)
     s, u = plant.equilibrium(q_start())
     a, b = plant.discretize(s, u, TS)
     weights = np.repeat(np.array(SURFACE_WEIGHTS), plant.n_joints)
     c = sliding_surface(a, b, weights)
-    return Controller.stable("ditsmpc", plant, output_matrix=c.tolist())
+    return Controller.stable(law, plant, output_matrix=c.tolist())
 
 
-def cell(design: str, omega_ts: float, seeds: int) -> Dict[str, Any]:
+def cell(design: str, omega_ts: float, seeds: int, law: str = "ditsmpc") -> Dict[str, Any]:
     start = time.perf_counter()
-    ctrl = controller(design, omega_ts)
+    ctrl = controller(design, omega_ts, law)
     plant = ctrl.plant
     zeros = np.abs(np.asarray(ctrl.diagnostics(q_start())["zero_dynamics"]))
     q = q_start()
@@ -139,6 +140,7 @@ def cell(design: str, omega_ts: float, seeds: int) -> Dict[str, Any]:
     med = lambda v: float(np.median(np.asarray(v)[ok])) if ok.any() else None  # noqa: E731
     failed_steps = np.asarray(res.failed_step)[~ok]
     return {
+        "law": law,
         "design": design,
         "omega_ts": omega_ts,
         "stiffness": float(plant.stiffness[0]),
@@ -156,33 +158,39 @@ def cell(design: str, omega_ts: float, seeds: int) -> Dict[str, Any]:
     }
 
 
+def stem(laws: List[str] = LAWS) -> str:
+    """The output files' stem: ``compliance`` for the DITSMPC study, else with the laws."""
+    return "compliance" if list(laws) == LAWS else "_".join(["compliance"] + list(laws))
+
+
 def main(out: str = "docs", seeds: int = 1000, omega_ts: List[float] = OMEGA_TS, designs: List[str] = DESIGNS,
-         progress: bool = True) -> List[Dict[str, Any]]:
+         progress: bool = True, laws: List[str] = LAWS) -> List[Dict[str, Any]]:
     rows = []
     for w in omega_ts:
-        for d in designs:
-            row = cell(d, w, seeds)
-            rows.append(row)
-            if progress:
-                print(f"omega Ts = {w:g}, {d}: divergence {row['divergence_rate']:.3f}, "
-                      f"max|e| {row['max_abs_error']} ({row['seconds']:.1f} s)", flush=True)
+        for law in laws:
+            for d in designs:
+                row = cell(d, w, seeds, law)
+                rows.append(row)
+                if progress:
+                    print(f"omega Ts = {w:g}, {law} {d}: divergence {row['divergence_rate']:.3f}, "
+                          f"max|e| {row['max_abs_error']} ({row['seconds']:.1f} s)", flush=True)
     Path(out).mkdir(parents=True, exist_ok=True)
-    (Path(out) / "compliance_results.json").write_text(json.dumps(rows, indent=1))
-    (Path(out) / "compliance_table.md").write_text(table(rows) + "\n")
+    (Path(out) / f"{stem(laws)}_results.json").write_text(json.dumps(rows, indent=1))
+    (Path(out) / f"{stem(laws)}_table.md").write_text(table(rows) + "\n")
     return rows
 
 
 def table(rows: List[Dict[str, Any]]) -> str:
     """The study's Markdown table (metrics: medians over the runs that completed)."""
     lines = [
-        "| omega Ts | K (N m/rad) | static deflection (rad) | design | largest zero | divergence | failed at (median, s) | MSE (rad^2) | IAFV | max abs e (rad) |",
-        "|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|",
+        "| omega Ts | K (N m/rad) | static deflection (rad) | law | design | largest zero | divergence | failed at (median, s) | MSE (rad^2) | IAFV | max abs e (rad) |",
+        "|---:|---:|---:|---|---|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         fmt = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
         failed = r["median_failure_time_s"]
         lines.append(
-            f"| {r['omega_ts']:g} | {r['stiffness']:.4g} | {max(abs(x) for x in r['deflection_rad']):.3g} | {r['design']} | "
+            f"| {r['omega_ts']:g} | {r['stiffness']:.4g} | {max(abs(x) for x in r['deflection_rad']):.3g} | {r.get('law', 'ditsmpc')} | {r['design']} | "
             f"{r['largest_zero']:.3g} | {r['divergence_rate']:.3f} | {'-' if failed is None else f'{failed:.2f}'} | "
             f"{fmt(r['mse'])} | {fmt(r['iafv'])} | {fmt(r['max_abs_error'])} |"
         )
