@@ -119,6 +119,10 @@ nav:
       - Flexible joints (compliance): COMPLIANCE.md
       - Flexible joints, full table: compliance_table.md
       - Hydraulic arm, full table: hydraulic_table.md
+      - Hydraulic arm on Arm2, full table: hydraulic_arm2_table.md
+      - Hydraulic arm, DITSMC and ADITSMC: hydraulic_pendulum_ditsmc_aditsmc_table.md
+      - Hydraulic arm on Arm2, DITSMC and ADITSMC: hydraulic_arm2_ditsmc_aditsmc_table.md
+      - Flexible joints, DITSMC and ADITSMC: compliance_ditsmc_aditsmc_table.md
       - The study store: STORE.md
       - Embedding (C, C++): EMBEDDING.md
       - Benchmarks: BENCHMARKS.md
