@@ -289,11 +289,7 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
         // nearest to the previous one.
         let tp = SVector::<f64, N>::from_fn(|i, _| tau_prev[i].clamp(-t[i], t[i]));
         self.last_u_eq = *u_eq;
-        if self.nominal == Nominal::Rolled {
-            self.rolled_rows(&tp);
-        } else {
-            self.frozen_rows(u_eq, &tp);
-        }
+        self.build_rows(u_eq, &tp);
         let gmax = self.g.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let zmax = self
             .z0
@@ -373,68 +369,51 @@ impl<const N: usize> ConstrainedDitsmpc<N> {
         Ok((tau, freeze))
     }
 
-    /// The rows with the frozen nominal `u_eq_k = u_eq(t)`, and the feasible point
-    /// `tau_k = tp`.
-    fn frozen_rows(&mut self, u_eq: &SVector<f64, N>, tp: &SVector<f64, N>) {
-        let (t, d) = (&self.tau_max, &self.dtau_max);
-        for k in 0..self.nc {
+    /// The rows on `tau_k = u_eq_k + z_k` for the nominal sequence in use: frozen
+    /// (`u_eq_k = u_eq(t)`) or rolled (`u_nom`, `roll_nominal`). Torque rows
+    /// `-t - u_eq_k <= z_k <= t - u_eq_k`, rate rows
+    /// `-d - (u_eq_k - u_eq_k-1) <= z_k - z_k-1 <= d - (u_eq_k - u_eq_k-1)` (the difference is 0
+    /// when frozen); `tau_k = tp` (every `k`) is feasible, and is stored as the starting point.
+    fn build_rows(&mut self, u_eq: &SVector<f64, N>, tp: &SVector<f64, N>) {
+        let rolled = self.nominal == Nominal::Rolled;
+        let Self {
+            tau_max: t,
+            dtau_max: d,
+            u_nom,
+            rows,
+            feasible,
+            nc,
+            ..
+        } = self;
+        let nominal = |j: usize, i: usize| if rolled { u_nom[j] } else { u_eq[i] };
+        for k in 0..*nc {
             for i in 0..N {
                 let j = k * N + i;
-                self.rows[2 * j] = Row {
+                let u = nominal(j, i);
+                rows[2 * j] = Row {
                     i: j,
                     j: NONE,
-                    lo: -t[i] - u_eq[i],
-                    hi: t[i] - u_eq[i],
+                    lo: -t[i] - u,
+                    hi: t[i] - u,
                 };
                 // Torque fixed at zero: the rate rows are redundant (and would be dependent).
                 let (lo, hi) = if t[i] == 0.0 && d[i] == 0.0 {
                     (f64::NEG_INFINITY, f64::INFINITY)
                 } else if k == 0 {
-                    (tp[i] - d[i] - u_eq[i], tp[i] + d[i] - u_eq[i])
+                    (tp[i] - d[i] - u, tp[i] + d[i] - u)
+                } else if rolled {
+                    let du = u - nominal(j - N, i);
+                    (-d[i] - du, d[i] - du)
                 } else {
                     (-d[i], d[i])
                 };
-                self.rows[2 * j + 1] = Row {
+                rows[2 * j + 1] = Row {
                     i: j,
                     j: if k == 0 { NONE } else { j - N },
                     lo,
                     hi,
                 };
-                self.feasible[j] = tp[i] - u_eq[i];
-            }
-        }
-    }
-
-    /// The rows with the rolled nominal `u_eq_k` (`u_nom`, `roll_nominal`): on
-    /// `tau_k = u_eq_k + z_k`, the torque rows `-t - u_eq_k <= z_k <= t - u_eq_k`, the rate rows
-    /// `-d - (u_eq_k - u_eq_k-1) <= z_k - z_k-1 <= d - (u_eq_k - u_eq_k-1)`; `tau_k = tp` (every
-    /// `k`) is still feasible.
-    fn rolled_rows(&mut self, tp: &SVector<f64, N>) {
-        let (t, d, u) = (&self.tau_max, &self.dtau_max, &self.u_nom);
-        for k in 0..self.nc {
-            for i in 0..N {
-                let j = k * N + i;
-                self.rows[2 * j] = Row {
-                    i: j,
-                    j: NONE,
-                    lo: -t[i] - u[j],
-                    hi: t[i] - u[j],
-                };
-                let (lo, hi) = if t[i] == 0.0 && d[i] == 0.0 {
-                    (f64::NEG_INFINITY, f64::INFINITY)
-                } else if k == 0 {
-                    (tp[i] - d[i] - u[j], tp[i] + d[i] - u[j])
-                } else {
-                    let du = u[j] - u[j - N];
-                    (-d[i] - du, d[i] - du)
-                };
-                self.rows[2 * j + 1] = Row {
-                    i: j,
-                    j: if k == 0 { NONE } else { j - N },
-                    lo,
-                    hi,
-                };
-                self.feasible[j] = tp[i] - u[j];
+                feasible[j] = tp[i] - u;
             }
         }
     }
