@@ -19,6 +19,7 @@ pub mod dynamic;
 pub mod error;
 pub mod linear;
 pub mod metrics;
+pub mod model_feed;
 pub mod monte_carlo;
 pub mod plant;
 pub mod qp;

@@ -14,6 +14,7 @@ use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::linear::{Dims, Discretize, PreparedModel};
 use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator, Metrics};
+use crate::model_feed::{model_at_step, with_streamed_models, Fed, ModelFeed};
 use crate::monte_carlo::MAX_THREADS;
 use crate::plant::{all_finite, FullState, Plant};
 use crate::scenario::Scenario;
@@ -108,6 +109,51 @@ pub fn prepare_cancellable<P: Plant<N, K>, const N: usize, const K: usize>(
 where
     Dims<N, K>: Discretize<N, K>,
 {
+    let plant = prepare_plant(controller, scenario)?;
+    let models = match controller.wants_reference_models() {
+        true => {
+            let n = scenario.n_steps();
+            let own;
+            let pool = match pool {
+                Some(p) => p,
+                None => {
+                    own = thread_pool(None)?;
+                    &own
+                }
+            };
+            let mut models = Vec::with_capacity(n);
+            // In chunks, so that only one chunk of results waits to be checked and a cancelled
+            // preparation stops within the chunk under way.
+            for first in (0..n).step_by(PREPARE_CHUNK) {
+                let chunk = pool.install(|| {
+                    (first..(first + PREPARE_CHUNK).min(n))
+                        .into_par_iter()
+                        .map(|k| match cancel.load(Ordering::Relaxed) {
+                            true => Err(Error::Cancelled),
+                            false => model_at_step(controller, scenario, k),
+                        })
+                        .collect::<Vec<_>>()
+                });
+                // Sequentially, so that the error reported is the first step's, every time.
+                for model in chunk {
+                    models.push(model?);
+                }
+            }
+            Some(Arc::new(models))
+        }
+        false => None,
+    };
+    Ok((plant, models))
+}
+
+/// The checks of `prepare` and the true plant, without the models.
+fn prepare_plant<P: Plant<N, K>, const N: usize, const K: usize>(
+    controller: &Controller<P, N, K>,
+    scenario: &Scenario,
+) -> Result<P>
+where
+    Dims<N, K>: Discretize<N, K>,
+{
     scenario.validate(N, Some(N * K))?;
     let ts = controller.config().ts();
     if (ts - scenario.ts).abs() > 1e-12 * ts {
@@ -127,49 +173,7 @@ where
     plant.substeps(&scenario.initial(&plant), ts, scenario.substeps)?;
     // Checked here, made again per run (a plant is a few numbers).
     scenario.plant_after::<P, N, K>()?;
-    let models = match controller.wants_reference_models() {
-        true => {
-            let n = scenario.n_steps();
-            let own;
-            let pool = match pool {
-                Some(p) => p,
-                None => {
-                    own = thread_pool(None)?;
-                    &own
-                }
-            };
-            let mut models = Vec::with_capacity(n);
-            // In chunks, so that only one chunk of results waits to be checked and a cancelled
-            // preparation stops within the chunk under way.
-            for first in (0..n).step_by(PREPARE_CHUNK) {
-                let chunk = pool.install(|| {
-                    (first..(first + PREPARE_CHUNK).min(n))
-                    .into_par_iter()
-                    .map(|k| {
-                        if cancel.load(Ordering::Relaxed) {
-                            return Err(Error::Cancelled);
-                        }
-                        controller.reference_model(&scenario.reference_at::<N>(k).q).map_err(|e| match e {
-                            Error::Parameter { name, message } => Error::parameter(
-                                "reference",
-                                format!("no usable linear model at step {k} ({name}: {message})"),
-                            ),
-                            Error::Model { name, message } => Error::model(name, format!("at reference step {k}: {message}")),
-                            other => other,
-                        })
-                    })
-                    .collect::<Vec<_>>()
-                });
-                // Sequentially, so that the error reported is the first step's, every time.
-                for model in chunk {
-                    models.push(model?);
-                }
-            }
-            Some(Arc::new(models))
-        }
-        false => None,
-    };
-    Ok((plant, models))
+    Ok(plant)
 }
 
 /// One run from a fresh copy of `controller` (reset), so the caller's controller is unchanged.
@@ -188,7 +192,7 @@ where
         controller,
         scenario,
         plant,
-        models,
+        &mut models.as_deref().map(Vec::as_slice),
         seed,
         record,
         &AtomicBool::new(false),
@@ -214,19 +218,21 @@ pub fn run_cancellable<P: Plant<N, K>, const N: usize, const K: usize>(
 where
     Dims<N, K>: Discretize<N, K>,
 {
-    match run_loop(controller, scenario, plant, models, seed, record, cancel) {
+    let mut feed = models.as_deref().map(Vec::as_slice);
+    match run_loop(controller, scenario, plant, &mut feed, seed, record, cancel) {
         (_, true) => Err(Error::Cancelled),
         (res, false) => Ok(res),
     }
 }
 
-/// The closed loop; the flag says whether it was cancelled (then the result is partial).
+/// The closed loop; the flag says whether it was cancelled or the feed stopped (then the
+/// result is partial).
 #[inline]
-fn run_loop<P: Plant<N, K>, const N: usize, const K: usize>(
+fn run_loop<P: Plant<N, K>, F: ModelFeed<N, K>, const N: usize, const K: usize>(
     controller: &Controller<P, N, K>,
     scenario: &Scenario,
     plant: &P,
-    models: &ReferenceModels<N, K>,
+    models: &mut F,
     seed: u64,
     record: bool,
     cancel: &AtomicBool,
@@ -316,9 +322,13 @@ where
                 measured.column_mut(P::VELOCITY_BLOCK).add_assign(&noise);
             }
             let prev = traj.as_ref().map(|_| ctrl.previous_torque(&measured));
-            let out = match models {
-                Some(m) => ctrl.step_with_model(&measured, &r, &r_next, &m[k]),
-                None => ctrl.step(&measured, &r, &r_next),
+            let out = match models.model(k) {
+                Fed::Model(m) => ctrl.step_with_model(&measured, &r, &r_next, m),
+                Fed::Own => ctrl.step(&measured, &r, &r_next),
+                Fed::Stopped => {
+                    cancelled = true;
+                    break 'segments;
+                }
             };
             let out = match out {
                 Ok(o) => o,
@@ -435,8 +445,25 @@ pub fn simulate_cancellable<P: Plant<N, K>, const N: usize, const K: usize>(
 where
     Dims<N, K>: Discretize<N, K>,
 {
-    let (plant, models) = prepare_cancellable(controller, scenario, None, cancel)?;
-    run_cancellable(controller, scenario, &plant, &models, seed, record, cancel)
+    if !controller.wants_reference_models() {
+        let (plant, models) = prepare_cancellable(controller, scenario, None, cancel)?;
+        return run_cancellable(controller, scenario, &plant, &models, seed, record, cancel);
+    }
+    // One run uses each model once: streamed beside the loop (model_feed.rs), bit-identical
+    // to preparing them first.
+    let plant = prepare_plant(controller, scenario)?;
+    with_streamed_models(controller, scenario, cancel, |mut feed| {
+        let (res, stopped) = run_loop(
+            controller, scenario, &plant, &mut feed, seed, record, cancel,
+        );
+        // The loop saw the cancel flag (a stopped feed keeps its own error).
+        if stopped && !feed.failed() {
+            return Err(Error::Cancelled);
+        }
+        // A model error of any step comes first, as it does when the models are prepared.
+        feed.finish()?;
+        Ok(res)
+    })
 }
 
 /// A pool of `n_threads` threads (`None`: one per core, at most `MAX_THREADS`; the

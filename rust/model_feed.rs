@@ -1,0 +1,290 @@
+//! Where the closed loop takes each step's linear model from (`model = "reference"`).
+//!
+//! A batch (`monte_carlo`) prepares the models along the reference once and shares them
+//! between seeds (`&[PreparedModel]`). A single run (`simulate`) uses each model once, so
+//! there it streams them instead: one producer thread computes them in order, in chunks,
+//! while the loop consumes earlier chunks. The models and the loop's arithmetic are the same
+//! either way (every model is a pure function of its reference sample), so a streamed run is
+//! bit-identical to a prepared one; only the wall-clock time (the two overlap) and the
+//! memory (a few chunks instead of every model) differ.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver};
+
+use crate::control::Controller;
+use crate::error::{Error, Result};
+use crate::linear::{Dims, Discretize, PreparedModel};
+use crate::plant::Plant;
+use crate::scenario::Scenario;
+
+/// Models per streamed chunk: the loop waits for the first one (about 0.1 ms on the 2-DOF
+/// arm), and a chunk's hand-over costs one channel message.
+const STREAM_CHUNK: usize = 256;
+/// Chunks computed ahead of the loop at most (bounds the memory of a streamed run).
+const STREAM_AHEAD: usize = 8;
+
+/// What the loop gets for step `k`.
+pub enum Fed<'a, const N: usize, const K: usize> {
+    /// The step's model.
+    Model(&'a PreparedModel<N, K>),
+    /// No model for this mode: the controller makes its own.
+    Own,
+    /// The feed failed (a model error or a cancellation): the loop stops; the feed keeps the
+    /// error (`StreamedModels::finish`).
+    Stopped,
+}
+
+/// A source of the models along the reference, one step at a time, in order.
+pub trait ModelFeed<const N: usize, const K: usize> {
+    fn model(&mut self, k: usize) -> Fed<'_, N, K>;
+}
+
+/// The models prepared for a batch (`None`: the controller makes its own).
+impl<const N: usize, const K: usize> ModelFeed<N, K> for Option<&[PreparedModel<N, K>]> {
+    #[inline(always)]
+    fn model(&mut self, k: usize) -> Fed<'_, N, K> {
+        match self {
+            Some(m) => Fed::Model(&m[k]),
+            None => Fed::Own,
+        }
+    }
+}
+
+/// The receiving end of a streamed run: the chunk in use and the channel of the next ones.
+pub struct StreamedModels<T> {
+    chunks: Receiver<Result<Vec<T>>>,
+    chunk: Vec<T>,
+    /// The step of `chunk[0]`.
+    first: usize,
+    error: Option<Error>,
+}
+
+impl<const N: usize, const K: usize> ModelFeed<N, K> for StreamedModels<PreparedModel<N, K>> {
+    #[inline(always)]
+    fn model(&mut self, k: usize) -> Fed<'_, N, K> {
+        if k >= self.first + self.chunk.len() && !self.next_chunk(k) {
+            return Fed::Stopped;
+        }
+        Fed::Model(&self.chunk[k - self.first])
+    }
+}
+
+impl<T> StreamedModels<T> {
+    /// Receives the chunk holding step `k` (the loop asks for every step in order); false
+    /// when the stream failed or ended early.
+    #[cold]
+    fn next_chunk(&mut self, k: usize) -> bool {
+        if self.error.is_some() {
+            return false;
+        }
+        self.first += self.chunk.len();
+        match self.chunks.recv() {
+            Ok(Ok(chunk)) if k < self.first + chunk.len() => {
+                self.chunk = chunk;
+                true
+            }
+            Ok(Err(err)) => {
+                self.chunk = Vec::new();
+                self.error = Some(err);
+                false
+            }
+            // The producer ended without sending step `k` (it cannot, without an error first).
+            _ => {
+                self.chunk = Vec::new();
+                self.error = Some(Error::parameter(
+                    "reference",
+                    format!("the model of step {k} was not produced"),
+                ));
+                false
+            }
+        }
+    }
+
+    /// Whether the stream failed (the loop then saw `Fed::Stopped`).
+    pub fn failed(&self) -> bool {
+        self.error.is_some()
+    }
+
+    /// After the loop: the first error of the stream, if any, looking through the models the
+    /// loop did not reach (a run that stopped early, diverged or refused, reports a model error
+    /// of a later step exactly as a prepared run, which finds it before starting).
+    pub fn finish(mut self) -> Result<()> {
+        if let Some(err) = self.error.take() {
+            return Err(err);
+        }
+        for chunk in self.chunks.iter() {
+            chunk?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs `body` with a stream of the models along `scenario`'s reference for `controller`,
+/// produced on one scoped thread in order; the thread stops at the first error, when
+/// `cancel` is set, or when `body` has dropped the stream.
+pub fn with_streamed_models<P: Plant<N, K>, const N: usize, const K: usize, R>(
+    controller: &Controller<P, N, K>,
+    scenario: &Scenario,
+    cancel: &AtomicBool,
+    body: impl FnOnce(StreamedModels<PreparedModel<N, K>>) -> R,
+) -> R
+where
+    Dims<N, K>: Discretize<N, K>,
+{
+    let n = scenario.n_steps();
+    let (tx, rx) = sync_channel(STREAM_AHEAD);
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            for first in (0..n).step_by(STREAM_CHUNK) {
+                let chunk: Result<Vec<_>> = (first..(first + STREAM_CHUNK).min(n))
+                    .map(|k| match cancel.load(Ordering::Relaxed) {
+                        true => Err(Error::Cancelled),
+                        false => model_at_step(controller, scenario, k),
+                    })
+                    .collect();
+                let failed = chunk.is_err();
+                // A closed channel: the run no longer wants models.
+                if tx.send(chunk).is_err() || failed {
+                    return;
+                }
+            }
+        });
+        body(StreamedModels {
+            chunks: rx,
+            chunk: Vec::new(),
+            first: 0,
+            error: None,
+        })
+    })
+}
+
+/// The model along the reference at step `k`, its error naming the step.
+pub fn model_at_step<P: Plant<N, K>, const N: usize, const K: usize>(
+    controller: &Controller<P, N, K>,
+    scenario: &Scenario,
+    k: usize,
+) -> Result<PreparedModel<N, K>>
+where
+    Dims<N, K>: Discretize<N, K>,
+{
+    controller
+        .reference_model(&scenario.reference_at::<N>(k).q)
+        .map_err(|e| match e {
+            Error::Parameter { name, message } => Error::parameter(
+                "reference",
+                format!("no usable linear model at step {k} ({name}: {message})"),
+            ),
+            Error::Model { name, message } => {
+                Error::model(name, format!("at reference step {k}: {message}"))
+            }
+            other => other,
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{ControllerConfig, Method};
+    use crate::simulate::{prepare, run, simulate, simulate_cancellable, thread_pool};
+    use crate::Arm2;
+
+    /// A configuration whose `CB` is worse conditioned than anywhere along `scenario`'s
+    /// reference (checked in `controller`).
+    const BAD: [f64; 2] = [0.0, 0.0];
+
+    /// 30 s of sampled `[sin 0.05 t, cos 0.05 t + 0.5]` at `Ts = 0.01` (3,000 steps: 12
+    /// chunks), with sample `bad` (if any) moved to `BAD`, and torque noise `sigma`.
+    fn scenario(bad: Option<usize>, sigma: f64) -> Scenario {
+        let n = 3001;
+        let t = |k: usize| 0.05 * 0.01 * k as f64;
+        let mut q: Vec<Vec<f64>> = (0..n).map(|k| vec![t(k).sin(), t(k).cos() + 0.5]).collect();
+        let dq: Vec<Vec<f64>> = (0..n)
+            .map(|k| vec![0.05 * t(k).cos(), -0.05 * t(k).sin()])
+            .collect();
+        if let Some(k) = bad {
+            q[k] = BAD.to_vec();
+        }
+        let reference = serde_json::json!({"kind": "sampled", "q": q, "dq": dq});
+        Scenario::from_json(
+            &serde_json::json!({"reference": reference, "duration": 30.0, "torque_noise_sigma": sigma})
+                .to_string(),
+        )
+        .unwrap()
+    }
+
+    /// The stable preset with `max_condition` between the worst condition number of `CB`
+    /// along the reference and the one at `BAD`, so that only `BAD` has no usable model.
+    fn controller(method: Method) -> Controller<Arm2, 2> {
+        let plain = Controller::new(Arm2::default(), ControllerConfig::stable(method)).unwrap();
+        let sc = scenario(None, 0.0);
+        let condition = |q: &nalgebra::Vector2<f64>| plain.reference_model(q).unwrap().condition;
+        let along = (0..=sc.n_steps())
+            .map(|k| condition(&sc.reference_at::<2>(k).q))
+            .fold(0.0, f64::max);
+        let bad = condition(&nalgebra::Vector2::from(BAD));
+        assert!(bad > 1.01 * along, "CB at BAD: {bad}, along the reference: {along}");
+        let mut config = ControllerConfig::stable(method);
+        config.shared.max_condition = (bad * along).sqrt();
+        Controller::new(Arm2::default(), config).unwrap()
+    }
+
+    /// What a prepared run gives (the models first, on a pool of two threads).
+    fn prepared(c: &Controller<Arm2, 2>, sc: &Scenario, seed: u64, record: bool) -> Result<crate::RunResult> {
+        let (plant, models) = prepare(c, sc, &thread_pool(Some(2))?)?;
+        Ok(run(c, sc, &plant, &models, seed, record))
+    }
+
+    #[test]
+    fn a_streamed_run_equals_a_prepared_run_bit_for_bit() {
+        let sc = scenario(None, 0.025);
+        for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+            let c = controller(method);
+            assert!(c.wants_reference_models());
+            for record in [false, true] {
+                let streamed = simulate(&c, &sc, 11, record).unwrap();
+                assert!(streamed.success, "{}", streamed.message);
+                assert_eq!(streamed, prepared(&c, &sc, 11, record).unwrap());
+                assert_eq!(
+                    streamed.estimate_error.to_bits(),
+                    prepared(&c, &sc, 11, record).unwrap().estimate_error.to_bits()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_error_beyond_the_first_chunks_is_the_prepared_runs_error() {
+        let c = controller(Method::Ditsmpc);
+        for bad in [0, 1000, 2999] {
+            let sc = scenario(Some(bad), 0.025);
+            let expected = prepared(&c, &sc, 3, false).unwrap_err();
+            assert!(
+                expected.to_string().contains(&format!("step {bad}")),
+                "{expected}"
+            );
+            assert_eq!(simulate(&c, &sc, 3, false).unwrap_err(), expected);
+        }
+    }
+
+    #[test]
+    fn a_run_that_diverges_early_still_reports_a_later_model_error() {
+        let c = controller(Method::Ditsmc);
+        // Without the bad sample, this noise ends the run within the first chunk.
+        let diverging = simulate(&c, &scenario(None, 1e7), 3, false).unwrap();
+        assert!(!diverging.success);
+        assert!(diverging.failed_step.unwrap() < STREAM_CHUNK, "{}", diverging.message);
+        let sc = scenario(Some(2000), 1e7);
+        let expected = prepared(&c, &sc, 3, false).unwrap_err();
+        assert_eq!(simulate(&c, &sc, 3, false).unwrap_err(), expected);
+    }
+
+    #[test]
+    fn a_cancelled_streamed_run_is_cancelled() {
+        let c = controller(Method::Ditsmpc);
+        let flag = AtomicBool::new(true);
+        assert_eq!(
+            simulate_cancellable(&c, &scenario(None, 0.025), 3, false, &flag),
+            Err(Error::Cancelled)
+        );
+    }
+}
