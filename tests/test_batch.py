@@ -16,6 +16,7 @@ FIELDS = ("mse", "iafv", "max_abs_error", "rms_torque", "chattering")
 def assert_same(a, b):
     for f in ("seed", *FIELDS, "success", "failed_step", "steps"):
         np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+    assert a.message == b.message
 
 
 @pytest.mark.parametrize("method", ["ditsmc", "aditsmc", "ditsmpc"])
@@ -34,6 +35,12 @@ def test_divergent_seeds_are_counted_not_raised():
     res = monte_carlo(Controller.paper("ditsmpc"), SC, 4, progress=False)
     assert res.divergence_rate == 1.0 and np.all(res.failed_step >= 0)
     assert np.isnan(res.summary()["mse_median"])
+    # Why each seed stopped is kept, as simulate reports it.
+    for k in range(4):
+        single = simulate(Controller.paper("ditsmpc"), SC, seed=k)
+        assert res.message[k] == single.message and res.message[k].startswith(f"diverged at step {res.failed_step[k]} ")
+    ok = monte_carlo(Controller.stable("ditsmpc"), SC, 2, progress=False)
+    assert ok.message == [f"completed {SC.n_steps} steps"] * 2
 
 
 def test_executor_matches_local_run():

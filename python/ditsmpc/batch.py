@@ -57,6 +57,10 @@ class MonteCarloResult:
         Per seed, the RMS of the disturbance estimate's own error after the settling time
         (``SimulationResult.estimate_error``: NaN for a law without an estimate); None for a
         result read from a ``store`` (not stored).
+    message : list of str or None
+        Per seed, the run's message as ``SimulationResult.message`` gives it: why a failed
+        seed stopped (``"diverged at step ..."``, ``"controller failed at step ..."``), or
+        ``"completed N steps"``; None for a result read from a ``store`` (not stored).
 
     Examples
     --------
@@ -82,6 +86,7 @@ class MonteCarloResult:
     #: One ``SimulationResult`` per seed when ``monte_carlo(..., trajectories=True)``.
     trajectories: Optional[List[Any]] = None
     estimate_error: Optional[np.ndarray] = None
+    message: Optional[List[str]] = None
 
     @property
     def divergence_rate(self) -> float:
@@ -185,6 +190,8 @@ def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
         merged["trajectories"] = [t for p in parts for t in p["trajectories"]]
     if all("estimate_error" in p for p in parts):
         merged["estimate_error"] = np.concatenate([np.asarray(p["estimate_error"], dtype=np.float64) for p in parts])
+    if all("message" in p for p in parts):
+        merged["message"] = [str(m) for p in parts for m in p["message"]]
     return merged
 
 

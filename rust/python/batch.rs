@@ -135,6 +135,10 @@ pub fn monte_carlo<'py>(
             .map(|r| r.failed_step.map_or(-1, |k| k as i64))
             .collect::<Vec<i64>>(),
     )?;
+    out.set_item(
+        "message",
+        rows.iter().map(|r| r.message.as_str()).collect::<Vec<&str>>(),
+    )?;
     if record {
         let list = pyo3::types::PyList::empty(py);
         for row in rows {
