@@ -2,14 +2,15 @@
 //!
 //! A batch (`monte_carlo`) prepares the models along the reference once and shares them
 //! between seeds (`&[PreparedModel]`). A single run (`simulate`) uses each model once, so
-//! there it streams them instead: one producer thread computes them in order, in chunks,
-//! while the loop consumes earlier chunks. The models and the loop's arithmetic are the same
+//! there it streams them instead: chunks computed in order by a producer thread and, while
+//! its next chunk is still under way, by the loop's own thread, beside the loop. The models and the loop's arithmetic are the same
 //! either way (every model is a pure function of its reference sample), so a streamed run is
 //! bit-identical to a prepared one; only the wall-clock time (the two overlap) and the
 //! memory (a few chunks instead of every model) differ.
 
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver};
+use std::sync::{Condvar, Mutex, MutexGuard};
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
@@ -18,7 +19,7 @@ use crate::plant::Plant;
 use crate::scenario::Scenario;
 
 /// Models per streamed chunk: the loop waits for the first one (about 0.1 ms on the 2-DOF
-/// arm), and a chunk's hand-over costs one channel message.
+/// arm), and a chunk's hand-over costs one lock.
 const STREAM_CHUNK: usize = 256;
 /// Chunks computed ahead of the loop at most (bounds the memory of a streamed run).
 const STREAM_AHEAD: usize = 8;
@@ -50,16 +51,113 @@ impl<const N: usize, const K: usize> ModelFeed<N, K> for Option<&[PreparedModel<
     }
 }
 
-/// The receiving end of a streamed run: the chunk in use and the channel of the next ones.
-pub struct StreamedModels<T> {
-    chunks: Receiver<Result<Vec<T>>>,
+/// The chunks of a stream, shared by the producer thread and the loop's thread.
+struct Chunks<T> {
+    /// The lowest chunk nobody has started (chunks are started in order).
+    next: usize,
+    /// The chunk the loop needs next; nothing is started `STREAM_AHEAD` chunks beyond it.
+    wanted: usize,
+    /// Finished chunks not yet taken by the loop.
+    done: BTreeMap<usize, Result<Vec<T>>>,
+    /// Set when the loop is gone or a chunk failed: nothing new is started.
+    stop: bool,
+}
+
+/// Work shared between the producer thread and the loop: a chunk is computed by whichever
+/// of them takes it first, so that the loop, when its next chunk is still being computed,
+/// computes a later one instead of waiting.
+struct Stream<'a, T> {
+    chunks: Mutex<Chunks<T>>,
+    changed: Condvar,
+    n_chunks: usize,
+    /// Computes chunk `c` (its models in order; the first failing step's error).
+    make: &'a (dyn Fn(usize) -> Result<Vec<T>> + Sync),
+}
+
+impl<T> Stream<'_, T> {
+    /// The state, also after a panic elsewhere (the state is consistent between statements).
+    fn lock(&self) -> MutexGuard<'_, Chunks<T>> {
+        self.chunks.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Computes chunk `c` outside the lock and files it (a panic becomes the chunk's error,
+    /// so that nobody waits for it forever).
+    fn compute(&self, c: usize) {
+        let chunk = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (self.make)(c)))
+            .unwrap_or_else(|_| {
+                Err(Error::model(
+                    "reference",
+                    format!("internal error: the models of chunk {c} panicked"),
+                ))
+            });
+        let mut st = self.lock();
+        if chunk.is_err() {
+            st.stop = true;
+        }
+        st.done.insert(c, chunk);
+        self.changed.notify_all();
+    }
+
+    /// The producer thread: starts the next chunk while there is room ahead of the loop.
+    fn produce(&self) {
+        let mut st = self.lock();
+        loop {
+            if st.stop || st.next >= self.n_chunks {
+                return;
+            }
+            if st.next >= st.wanted + STREAM_AHEAD {
+                st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
+                continue;
+            }
+            let c = st.next;
+            st.next += 1;
+            drop(st);
+            self.compute(c);
+            st = self.lock();
+        }
+    }
+
+    /// Chunk `c` for the loop: taken when finished; computed here when nobody has started
+    /// it; otherwise a later chunk is computed here meanwhile (or, with none left to start,
+    /// the loop waits).
+    fn take(&self, c: usize) -> Result<Vec<T>> {
+        let mut st = self.lock();
+        st.wanted = c;
+        self.changed.notify_all();
+        loop {
+            if let Some(chunk) = st.done.remove(&c) {
+                return chunk;
+            }
+            if st.next <= c || (!st.stop && st.next < self.n_chunks.min(c + STREAM_AHEAD)) {
+                let own = st.next.max(c);
+                st.next = own + 1;
+                drop(st);
+                self.compute(own);
+                st = self.lock();
+                continue;
+            }
+            st = self.changed.wait(st).unwrap_or_else(|e| e.into_inner());
+        }
+    }
+
+    fn stop(&self) {
+        self.lock().stop = true;
+        self.changed.notify_all();
+    }
+}
+
+/// The loop's end of a streamed run: the chunk in use and the shared stream.
+pub struct StreamedModels<'s, 'a, T> {
+    stream: &'s Stream<'a, T>,
     chunk: Vec<T>,
     /// The step of `chunk[0]`.
     first: usize,
     error: Option<Error>,
 }
 
-impl<const N: usize, const K: usize> ModelFeed<N, K> for StreamedModels<PreparedModel<N, K>> {
+impl<const N: usize, const K: usize> ModelFeed<N, K>
+    for StreamedModels<'_, '_, PreparedModel<N, K>>
+{
     #[inline(always)]
     fn model(&mut self, k: usize) -> Fed<'_, N, K> {
         if k >= self.first + self.chunk.len() && !self.next_chunk(k) {
@@ -69,32 +167,24 @@ impl<const N: usize, const K: usize> ModelFeed<N, K> for StreamedModels<Prepared
     }
 }
 
-impl<T> StreamedModels<T> {
-    /// Receives the chunk holding step `k` (the loop asks for every step in order); false
-    /// when the stream failed or ended early.
+impl<T> StreamedModels<'_, '_, T> {
+    /// Takes the chunk holding step `k` (the loop asks for every step in order); false when
+    /// the stream failed.
     #[cold]
     fn next_chunk(&mut self, k: usize) -> bool {
         if self.error.is_some() {
             return false;
         }
-        self.first += self.chunk.len();
-        match self.chunks.recv() {
-            Ok(Ok(chunk)) if k < self.first + chunk.len() => {
+        let c = k / STREAM_CHUNK;
+        match self.stream.take(c) {
+            Ok(chunk) => {
+                self.first = c * STREAM_CHUNK;
                 self.chunk = chunk;
-                true
+                k < self.first + self.chunk.len()
             }
-            Ok(Err(err)) => {
+            Err(err) => {
                 self.chunk = Vec::new();
                 self.error = Some(err);
-                false
-            }
-            // The producer ended without sending step `k` (it cannot, without an error first).
-            _ => {
-                self.chunk = Vec::new();
-                self.error = Some(Error::parameter(
-                    "reference",
-                    format!("the model of step {k} was not produced"),
-                ));
                 false
             }
         }
@@ -112,49 +202,60 @@ impl<T> StreamedModels<T> {
         if let Some(err) = self.error.take() {
             return Err(err);
         }
-        for chunk in self.chunks.iter() {
-            chunk?;
+        let from = match self.chunk.is_empty() {
+            true => self.first / STREAM_CHUNK,
+            false => self.first / STREAM_CHUNK + 1,
+        };
+        for c in from..self.stream.n_chunks {
+            self.stream.take(c)?;
         }
         Ok(())
     }
 }
 
-/// Runs `body` with a stream of the models along `scenario`'s reference for `controller`,
-/// produced on one scoped thread in order; the thread stops at the first error, when
-/// `cancel` is set, or when `body` has dropped the stream.
+/// Runs `body` with a stream of the models along `scenario`'s reference for `controller`:
+/// chunks computed in order by one scoped producer thread and, when it would otherwise wait,
+/// by the loop's own thread. Production stops at the first error, when `cancel` is set, or
+/// when `body` returns.
 pub fn with_streamed_models<P: Plant<N, K>, const N: usize, const K: usize, R>(
     controller: &Controller<P, N, K>,
     scenario: &Scenario,
     cancel: &AtomicBool,
-    body: impl FnOnce(StreamedModels<PreparedModel<N, K>>) -> R,
+    body: impl FnOnce(StreamedModels<'_, '_, PreparedModel<N, K>>) -> R,
 ) -> R
 where
     Dims<N, K>: Discretize<N, K>,
 {
     let n = scenario.n_steps();
-    let (tx, rx) = sync_channel(STREAM_AHEAD);
+    let make = |c: usize| -> Result<Vec<PreparedModel<N, K>>> {
+        (c * STREAM_CHUNK..((c + 1) * STREAM_CHUNK).min(n))
+            .map(|k| match cancel.load(Ordering::Relaxed) {
+                true => Err(Error::Cancelled),
+                false => model_at_step(controller, scenario, k),
+            })
+            .collect()
+    };
+    let stream = Stream {
+        chunks: Mutex::new(Chunks {
+            next: 0,
+            wanted: 0,
+            done: BTreeMap::new(),
+            stop: false,
+        }),
+        changed: Condvar::new(),
+        n_chunks: n.div_ceil(STREAM_CHUNK),
+        make: &make,
+    };
     std::thread::scope(|scope| {
-        scope.spawn(move || {
-            for first in (0..n).step_by(STREAM_CHUNK) {
-                let chunk: Result<Vec<_>> = (first..(first + STREAM_CHUNK).min(n))
-                    .map(|k| match cancel.load(Ordering::Relaxed) {
-                        true => Err(Error::Cancelled),
-                        false => model_at_step(controller, scenario, k),
-                    })
-                    .collect();
-                let failed = chunk.is_err();
-                // A closed channel: the run no longer wants models.
-                if tx.send(chunk).is_err() || failed {
-                    return;
-                }
-            }
-        });
-        body(StreamedModels {
-            chunks: rx,
+        scope.spawn(|| stream.produce());
+        let out = body(StreamedModels {
+            stream: &stream,
             chunk: Vec::new(),
             first: 0,
             error: None,
-        })
+        });
+        stream.stop();
+        out
     })
 }
 
@@ -222,14 +323,22 @@ mod tests {
             .map(|k| condition(&sc.reference_at::<2>(k).q))
             .fold(0.0, f64::max);
         let bad = condition(&nalgebra::Vector2::from(BAD));
-        assert!(bad > 1.01 * along, "CB at BAD: {bad}, along the reference: {along}");
+        assert!(
+            bad > 1.01 * along,
+            "CB at BAD: {bad}, along the reference: {along}"
+        );
         let mut config = ControllerConfig::stable(method);
         config.shared.max_condition = (bad * along).sqrt();
         Controller::new(Arm2::default(), config).unwrap()
     }
 
     /// What a prepared run gives (the models first, on a pool of two threads).
-    fn prepared(c: &Controller<Arm2, 2>, sc: &Scenario, seed: u64, record: bool) -> Result<crate::RunResult> {
+    fn prepared(
+        c: &Controller<Arm2, 2>,
+        sc: &Scenario,
+        seed: u64,
+        record: bool,
+    ) -> Result<crate::RunResult> {
         let (plant, models) = prepare(c, sc, &thread_pool(Some(2))?)?;
         Ok(run(c, sc, &plant, &models, seed, record))
     }
@@ -246,7 +355,10 @@ mod tests {
                 assert_eq!(streamed, prepared(&c, &sc, 11, record).unwrap());
                 assert_eq!(
                     streamed.estimate_error.to_bits(),
-                    prepared(&c, &sc, 11, record).unwrap().estimate_error.to_bits()
+                    prepared(&c, &sc, 11, record)
+                        .unwrap()
+                        .estimate_error
+                        .to_bits()
                 );
             }
         }
@@ -272,7 +384,11 @@ mod tests {
         // Without the bad sample, this noise ends the run within the first chunk.
         let diverging = simulate(&c, &scenario(None, 1e7), 3, false).unwrap();
         assert!(!diverging.success);
-        assert!(diverging.failed_step.unwrap() < STREAM_CHUNK, "{}", diverging.message);
+        assert!(
+            diverging.failed_step.unwrap() < STREAM_CHUNK,
+            "{}",
+            diverging.message
+        );
         let sc = scenario(Some(2000), 1e7);
         let expected = prepared(&c, &sc, 3, false).unwrap_err();
         assert_eq!(simulate(&c, &sc, 3, false).unwrap_err(), expected);
