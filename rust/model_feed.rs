@@ -365,6 +365,19 @@ mod tests {
     }
 
     #[test]
+    fn runs_of_any_length_around_the_chunk_size_are_the_prepared_ones() {
+        let c = controller(Method::Ditsmpc);
+        for steps in [1, STREAM_CHUNK - 1, STREAM_CHUNK, STREAM_CHUNK + 1, 9 * STREAM_CHUNK + 1] {
+            let mut sc = scenario(None, 0.025);
+            sc.duration = steps as f64 * 0.01;
+            assert_eq!(sc.n_steps(), steps);
+            let streamed = simulate(&c, &sc, 5, true).unwrap();
+            assert_eq!(streamed.metrics.steps, steps);
+            assert_eq!(streamed, prepared(&c, &sc, 5, true).unwrap());
+        }
+    }
+
+    #[test]
     fn a_model_error_beyond_the_first_chunks_is_the_prepared_runs_error() {
         let c = controller(Method::Ditsmpc);
         for bad in [0, 1000, 2999] {
