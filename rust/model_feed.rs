@@ -367,7 +367,13 @@ mod tests {
     #[test]
     fn runs_of_any_length_around_the_chunk_size_are_the_prepared_ones() {
         let c = controller(Method::Ditsmpc);
-        for steps in [1, STREAM_CHUNK - 1, STREAM_CHUNK, STREAM_CHUNK + 1, 9 * STREAM_CHUNK + 1] {
+        for steps in [
+            1,
+            STREAM_CHUNK - 1,
+            STREAM_CHUNK,
+            STREAM_CHUNK + 1,
+            9 * STREAM_CHUNK + 1,
+        ] {
             let mut sc = scenario(None, 0.025);
             sc.duration = steps as f64 * 0.01;
             assert_eq!(sc.n_steps(), steps);
