@@ -90,7 +90,113 @@ impl PredictiveHorizon {
 
     /// `K_h`, `K_g` for `CB` (eq. 74). Fails if some `l_k P^T P + Y I` is not positive definite,
     /// which happens only for a singular `CB` with `Y = 0`.
+    ///
+    /// The `Nh` factorizations and solves run on stack arrays with fixed loop bounds (unrolled
+    /// for small `N`); they repeat, operation for operation, nalgebra's `cholesky()` and
+    /// `solve()` (`gains_nalgebra`, the test oracle), so the gains are the same bits.
     pub fn gains<const N: usize>(
+        &self,
+        cb: &SMatrix<f64, N, N>,
+        lambda1: f64,
+    ) -> Result<PredictiveGains<N>> {
+        // nalgebra's dot product switches to eight accumulators from eight terms on (a back
+        // substitution row of `N - 1` terms), which `solve_sum` does not repeat.
+        if N > UNROLLED_MAX {
+            return self.gains_nalgebra(cb, lambda1);
+        }
+        let p = cb * lambda1;
+        let pt = p.transpose();
+        let ptp = pt * p;
+        self.solve_sum(&ptp, &pt).ok_or_else(not_positive_definite)
+    }
+
+    /// `sum_k w_k (l_k P^T P + Y I)^-1 P^T` for both weights, in nalgebra's order of
+    /// operations; `None` when a factorization meets a pivot that is not positive.
+    #[inline]
+    fn solve_sum<const N: usize>(
+        &self,
+        ptp: &SMatrix<f64, N, N>,
+        pt: &SMatrix<f64, N, N>,
+    ) -> Option<PredictiveGains<N>> {
+        let mut k_h = SMatrix::<f64, N, N>::zeros();
+        let mut k_g = SMatrix::<f64, N, N>::zeros();
+        for ((&l, &a), &b) in self
+            .eigenvalues
+            .iter()
+            .zip(&self.weight_h)
+            .zip(&self.weight_g)
+        {
+            // `m = l P^T P + Y I`, lower triangle, column-major (`c[j][i]` = entry `(i, j)`);
+            // the factor `L` overwrites it (`Cholesky::new`: the upper triangle is never read).
+            let mut c = [[0.0f64; N]; N];
+            for j in 0..N {
+                for i in j..N {
+                    c[j][i] = ptp[(i, j)] * l;
+                }
+                c[j][j] += self.y_weight;
+            }
+            for j in 0..N {
+                for k in 0..j {
+                    // `col_j[j..].axpy(-L[j][k], col_k[j..], 1)`.
+                    let f = c[k][j];
+                    for i in j..N {
+                        c[j][i] = -f * c[k][i] + c[j][i];
+                    }
+                }
+                // nalgebra refuses a zero pivot, then one whose square root fails (< 0, NaN).
+                let d = c[j][j];
+                if !(d > 0.0) {
+                    return None;
+                }
+                let s = d.sqrt();
+                c[j][j] = s;
+                for i in j + 1..N {
+                    c[j][i] /= s;
+                }
+            }
+            // `L L^T X = P^T`, the columns of `X` side by side (`x[i]` is row `i`).
+            let mut x = [[0.0f64; N]; N];
+            for (i, row) in x.iter_mut().enumerate() {
+                for (col, v) in row.iter_mut().enumerate() {
+                    *v = pt[(i, col)];
+                }
+            }
+            // Forward: `b_i /= L_ii`, then `b[i+1..].axpy(-b_i, L[i+1.., i], 1)`.
+            for i in 0..N {
+                for col in 0..N {
+                    x[i][col] /= c[i][i];
+                }
+                for r in i + 1..N {
+                    let l_ri = c[i][r];
+                    for col in 0..N {
+                        x[r][col] = -x[i][col] * l_ri + x[r][col];
+                    }
+                }
+            }
+            // Backward with `L^T`: `b_i = (b_i - L[i+1.., i] . b[i+1..]) / L_ii`, the dot
+            // product summed from `0.0` in index order (fewer than eight terms).
+            for i in (0..N).rev() {
+                for col in 0..N {
+                    let mut dot = 0.0;
+                    for k in i + 1..N {
+                        dot += c[i][k] * x[k][col];
+                    }
+                    x[i][col] = (x[i][col] - dot) / c[i][i];
+                }
+            }
+            for (i, row) in x.iter().enumerate() {
+                for (col, &v) in row.iter().enumerate() {
+                    k_h[(i, col)] += v * a;
+                    k_g[(i, col)] += v * b;
+                }
+            }
+        }
+        Some(PredictiveGains { k_h, k_g })
+    }
+
+    /// `gains` with nalgebra's `cholesky()` and `solve()`: the reference `gains` reproduces bit
+    /// for bit (tested), and the path taken for `N > UNROLLED_MAX`.
+    pub fn gains_nalgebra<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
         lambda1: f64,
@@ -111,10 +217,7 @@ impl PredictiveHorizon {
                 m[(i, i)] += self.y_weight;
             }
             let Some(chol) = m.cholesky() else {
-                return Err(Error::model(
-                    "CB",
-                    "Phi^T Phi + Y I is not positive definite (C B singular with Y = 0, or C B too large or small)",
-                ));
+                return Err(not_positive_definite());
             };
             let solved = chol.solve(&pt);
             k_h += solved * a;
@@ -124,10 +227,23 @@ impl PredictiveHorizon {
     }
 }
 
+/// Largest `N` on which `gains` uses its own loops (nalgebra's beyond).
+const UNROLLED_MAX: usize = 8;
+
+#[cold]
+fn not_positive_definite() -> Error {
+    Error::model(
+        "CB",
+        "Phi^T Phi + Y I is not positive definite (C B singular with Y = 0, or C B too large or small)",
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Matrix2;
+    use nalgebra::{Matrix2, SVector};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// The dense formula `V (Phi^T Phi + Y I)^-1 Phi^T [Psi, Gamma 1]` with explicit blocks,
     /// and the condition number of the matrix it inverts.
@@ -195,6 +311,93 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A random `N x N` `CB` of one of several kinds: well scaled, entries spread over many
+    /// decades, a whole matrix very large or very small, near-singular (rank one plus a
+    /// perturbation down to 1e-16), exactly singular, or with tiny or huge rows.
+    fn random_cb<const N: usize>(rng: &mut ChaCha8Rng, kind: u32) -> SMatrix<f64, N, N> {
+        let mut uniform = || rng.random::<f64>() * 2.0 - 1.0;
+        let mut m = SMatrix::<f64, N, N>::from_fn(|_, _| uniform());
+        match kind {
+            0 => {}
+            1 => m.iter_mut().for_each(|v| *v *= 10f64.powf(12.0 * uniform())),
+            2 => m *= 10f64.powf(150.0 * uniform()),
+            3 => {
+                let u = SVector::<f64, N>::from_fn(|_, _| uniform());
+                let v = SVector::<f64, N>::from_fn(|_, _| uniform());
+                m = u * v.transpose() + m * 10f64.powf(-16.0 * (uniform() + 1.0) / 2.0);
+            }
+            4 => {
+                let u = SVector::<f64, N>::from_fn(|_, _| uniform());
+                let v = SVector::<f64, N>::from_fn(|_, _| uniform());
+                m = u * v.transpose();
+            }
+            _ => {
+                for mut row in m.row_iter_mut() {
+                    row *= 10f64.powf(40.0 * uniform());
+                }
+            }
+        }
+        m
+    }
+
+    /// Equal bits, NaN standing for any NaN (its payload is the hardware's choice).
+    fn same_bits<const N: usize>(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>) -> bool {
+        a.iter()
+            .zip(b.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    }
+
+    fn unrolled_equals_nalgebra<const N: usize>(seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut failures = 0;
+        let mut compared = 0;
+        for case in 0..600 {
+            let nh = [1usize, 2, 3, 10, 25][case % 5];
+            let nc = 1 + rng.random_range(0..nh);
+            let lambda1 = [0.975, 1.0, 0.3, 7.5][case / 5 % 4];
+            let y = [0.0, 1e-300, 1e-12, 1e-3, 1.0, 4500.0, 1e200][case / 20 % 7];
+            let horizon = PredictiveHorizon::blocked(nh, nc, lambda1, y);
+            let cb = random_cb::<N>(&mut rng, (case / 140 % 6) as u32);
+            let fast = horizon.gains(&cb, lambda1);
+            let reference = horizon.gains_nalgebra(&cb, lambda1);
+            match (&fast, &reference) {
+                (Ok(f), Ok(r)) => {
+                    compared += 1;
+                    assert!(
+                        same_bits(&f.k_h, &r.k_h) && same_bits(&f.k_g, &r.k_g),
+                        "N={N} case {case} Nh={nh} Nc={nc} Y={y:e} cb={cb}: {f:?} != {r:?}"
+                    );
+                }
+                (Err(Error::Model { name: a, message: b }), Err(Error::Model { name: c, message: d })) => {
+                    assert_eq!((a, b), (c, d));
+                    failures += 1;
+                }
+                _ => panic!("N={N} case {case} Y={y:e} cb={cb}: {fast:?} against {reference:?}"),
+            }
+        }
+        // A zero `CB` without weight: both refuse it.
+        let zero = PredictiveHorizon::new(4, 1.0, 0.0);
+        for g in [
+            zero.gains(&SMatrix::<f64, N, N>::zeros(), 1.0),
+            zero.gains_nalgebra(&SMatrix::<f64, N, N>::zeros(), 1.0),
+        ] {
+            assert!(matches!(g, Err(Error::Model { .. })));
+        }
+        assert!(compared > 300, "N={N}: {compared} compared, {failures} refused");
+    }
+
+    #[test]
+    fn unrolled_gains_are_nalgebras_bits() {
+        unrolled_equals_nalgebra::<1>(1);
+        unrolled_equals_nalgebra::<2>(2);
+        unrolled_equals_nalgebra::<3>(3);
+        unrolled_equals_nalgebra::<4>(4);
+        unrolled_equals_nalgebra::<5>(5);
+        unrolled_equals_nalgebra::<6>(6);
+        unrolled_equals_nalgebra::<7>(7);
+        unrolled_equals_nalgebra::<8>(8);
     }
 
     #[test]
