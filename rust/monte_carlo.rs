@@ -95,7 +95,10 @@ mod tests {
             let single = simulate(&c, &sc, row.seed, false).unwrap();
             assert_eq!(single.metrics, row.metrics);
             assert!(row.estimate_error.is_finite());
-            assert_eq!(single.estimate_error.to_bits(), row.estimate_error.to_bits());
+            assert_eq!(
+                single.estimate_error.to_bits(),
+                row.estimate_error.to_bits()
+            );
         }
         let recorded = monte_carlo(
             &c,

@@ -8,7 +8,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use std::ops::AddAssign;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
@@ -138,31 +138,55 @@ where
                     &own
                 }
             };
-            let mut models = Vec::with_capacity(n);
-            // In chunks, so that only one chunk of results waits to be checked and a cancelled
-            // preparation stops within the chunk under way.
-            for first in (0..n).step_by(PREPARE_CHUNK) {
-                let chunk = pool.install(|| {
-                    (first..(first + PREPARE_CHUNK).min(n))
-                    .into_par_iter()
-                    .map(|k| {
-                        if cancel.load(Ordering::Relaxed) {
-                            return Err(Error::Cancelled);
+            let model_at = |k: usize| -> Result<PreparedModel<N, K>> {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(Error::Cancelled);
+                }
+                controller
+                    .reference_model(&scenario.reference_at::<N>(k).q)
+                    .map_err(|e| match e {
+                        Error::Parameter { name, message } => Error::parameter(
+                            "reference",
+                            format!("no usable linear model at step {k} ({name}: {message})"),
+                        ),
+                        Error::Model { name, message } => {
+                            Error::model(name, format!("at reference step {k}: {message}"))
                         }
-                        controller.reference_model(&scenario.reference_at::<N>(k).q).map_err(|e| match e {
-                            Error::Parameter { name, message } => Error::parameter(
-                                "reference",
-                                format!("no usable linear model at step {k} ({name}: {message})"),
-                            ),
-                            Error::Model { name, message } => Error::model(name, format!("at reference step {k}: {message}")),
-                            other => other,
-                        })
+                        other => other,
                     })
-                    .collect::<Vec<_>>()
+            };
+            // The first model (`n >= 1`: validated), sequentially: its error is the first step's, and it stands in
+            // for any model that fails below (that result is never returned).
+            let first_model = model_at(0)?;
+            let mut models = Vec::with_capacity(n);
+            models.push(first_model);
+            // The earliest failing step of the chunk under way and its error.
+            let first_error = Mutex::new(None::<(usize, Error)>);
+            // In chunks, so that a cancelled preparation stops within the chunk under way; each
+            // model is written in place into `models` (rayon fills the indexed range directly).
+            for first in (1..n).step_by(PREPARE_CHUNK) {
+                pool.install(|| {
+                    models.par_extend((first..(first + PREPARE_CHUNK).min(n)).into_par_iter().map(
+                        |k| match model_at(k) {
+                            Ok(m) => m,
+                            Err(e) => {
+                                let mut slot =
+                                    first_error.lock().unwrap_or_else(PoisonError::into_inner);
+                                if slot.as_ref().is_none_or(|(j, _)| k < *j) {
+                                    *slot = Some((k, e));
+                                }
+                                first_model
+                            }
+                        },
+                    ))
                 });
-                // Sequentially, so that the error reported is the first step's, every time.
-                for model in chunk {
-                    models.push(model?);
+                // The earliest step's error, every time, on any number of threads.
+                if let Some((_, e)) = first_error
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .take()
+                {
+                    return Err(e);
                 }
             }
             Some(Arc::new(models))

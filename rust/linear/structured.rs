@@ -296,9 +296,7 @@ mod tests {
     /// balanced about 0.2 (none); the result must not depend on which one was summed.
     #[test]
     fn balancing_a_stiff_arm_agrees_with_the_general_exponential() {
-        let p = SMatrix::<f64, 3, 3>::new(
-            -1.0e3, 30.0, 10.0, 20.0, -2.0e3, 5.0, 3.0, 10.0, -500.0,
-        );
+        let p = SMatrix::<f64, 3, 3>::new(-1.0e3, 30.0, 10.0, 20.0, -2.0e3, 5.0, 3.0, 10.0, -500.0);
         let q = SMatrix::<f64, 3, 3>::new(-0.5, 0.1, 0.0, 0.2, -1.0, 0.1, 0.0, 0.3, -2.0);
         let bq = SMatrix::<f64, 3, 3>::new(1.5, -0.2, 0.1, -0.2, 2.0, 0.3, 0.1, 0.3, 8.0);
         let (p_max, q_max) = column_sums(&p, &q);
@@ -322,7 +320,10 @@ mod tests {
                 assert!(err <= 1e-14 * sb, "h {h} B{bi}: {err:e} of {sb:e}");
             }
         }
-        assert!(rigid_zoh(&p, &q, &bq, 0.005).is_none(), "unbalanced norm 10 > 8");
+        assert!(
+            rigid_zoh(&p, &q, &bq, 0.005).is_none(),
+            "unbalanced norm 10 > 8"
+        );
     }
 
     #[test]
@@ -348,7 +349,10 @@ mod tests {
             let best = (-MAX_BALANCE..=MAX_BALANCE)
                 .map(|k| balanced_norm(p_max, q_max, h, k))
                 .fold(f64::INFINITY, f64::min);
-            assert!(theta <= best * (1.0 + 1e-15), "{p_max} {q_max} {h}: {theta} > {best}");
+            assert!(
+                theta <= best * (1.0 + 1e-15),
+                "{p_max} {q_max} {h}: {theta} > {best}"
+            );
         }
     }
 

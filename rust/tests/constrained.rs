@@ -360,7 +360,10 @@ fn constrained_with_inactive_limits_equals_the_unconstrained_law_over_a_run() {
             .zip(&tb.tau)
             .map(|(x, y)| (x - y).abs() / x.abs().max(1e-300))
             .fold(0.0, f64::max);
-        assert!(worst <= 1e-12, "{nominal}: relative torque difference {worst:e}");
+        assert!(
+            worst <= 1e-12,
+            "{nominal}: relative torque difference {worst:e}"
+        );
         assert_eq!(ta.tau, tb.tau, "{nominal}: bit for bit");
         assert!(tb.active.iter().all(|&k| k == 0));
     }
@@ -397,7 +400,13 @@ fn rolled_nominal_keeps_the_limits_and_restores_bit_for_bit() {
     // The rolled and frozen sequences give different closed loops on this reference at
     // Table 1's Y (the rolled rows see the coming saturation), and the keyword survives the
     // document.
-    let frozen = simulate(&arm(&[limits[0].clone(), limits[2].clone(), limits[3].clone()]), &sc, 1, false).unwrap();
+    let frozen = simulate(
+        &arm(&[limits[0].clone(), limits[2].clone(), limits[3].clone()]),
+        &sc,
+        1,
+        false,
+    )
+    .unwrap();
     let mut kw = limits.to_vec();
     kw.push(("Y", json!(4500.0)));
     let c = arm(&kw);

@@ -117,7 +117,11 @@ fn with_a_constant_disturbance_the_delay_estimate_error_vanishes_after_the_first
     let cd = cb() * d;
     // From the second step on (settling = Ts): zero up to the rounding of the model and RK4.
     let res = run(Method::Ditsmpc, "delay", &scenario(&constant, TS));
-    assert!(res.estimate_error <= 1e-12 * cd.amax(), "{}", res.estimate_error);
+    assert!(
+        res.estimate_error <= 1e-12 * cd.amax(),
+        "{}",
+        res.estimate_error
+    );
     // Over every step: only the first step's error `C D - d_init` remains, over 300 x 2 entries.
     let res = run(Method::Ditsmpc, "delay", &scenario(&constant, 0.0));
     let want = (cd.norm_squared() / 600.0).sqrt();
@@ -128,7 +132,11 @@ fn with_a_constant_disturbance_the_delay_estimate_error_vanishes_after_the_first
     );
     // An observer with a slower pole keeps an error after the first step.
     let res = run(Method::Ditsmpc, "ndob", &scenario(&constant, TS));
-    assert!(res.estimate_error > 1e-3 * cd.amax(), "{}", res.estimate_error);
+    assert!(
+        res.estimate_error > 1e-3 * cd.amax(),
+        "{}",
+        res.estimate_error
+    );
 }
 
 #[test]
@@ -140,7 +148,11 @@ fn a_law_without_an_estimate_has_none() {
     assert!(res.success && res.estimate_error.is_nan());
     let t = res.trajectory.unwrap();
     assert_eq!(t.estimate.len(), 600);
-    assert!(t.estimate.iter().chain(&t.lumped_disturbance).all(|v| v.is_nan()));
+    assert!(t
+        .estimate
+        .iter()
+        .chain(&t.lumped_disturbance)
+        .all(|v| v.is_nan()));
 }
 
 #[test]

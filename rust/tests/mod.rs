@@ -7,6 +7,7 @@ mod estimate_error;
 mod generic_plant;
 mod laws;
 mod observers;
+mod prepare;
 mod trajectory_hashes;
 
 use crate::config::{ControllerConfig, Method};

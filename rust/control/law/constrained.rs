@@ -478,7 +478,10 @@ impl<const N: usize> PartialEq for QpCell<N> {
             return true;
         }
         let (a, b) = (self.lock(), other.lock());
-        (a.nh, a.nc, a.lambda1, a.y, a.solver, a.tau_max, a.dtau_max, a.nominal)
-            == (b.nh, b.nc, b.lambda1, b.y, b.solver, b.tau_max, b.dtau_max, b.nominal)
+        (
+            a.nh, a.nc, a.lambda1, a.y, a.solver, a.tau_max, a.dtau_max, a.nominal,
+        ) == (
+            b.nh, b.nc, b.lambda1, b.y, b.solver, b.tau_max, b.dtau_max, b.nominal,
+        )
     }
 }

@@ -26,11 +26,11 @@ use crate::plant::{FullState, Plant, State};
 
 pub use aditsmc::AditsmcParams;
 pub use constrained::{QpReport, QpSolver};
-pub use nominal::Nominal;
 pub use ctc::{CtcParams, PerJoint, CTC_BANDWIDTH};
 pub use ditsmc::{DitsmcParams, Switching};
 pub use ditsmpc::DitsmpcParams;
 pub use ditsmpc::MAX_HORIZON;
+pub use nominal::Nominal;
 
 /// `sign(x)` with `sign(0) = 0` (Rust's `signum` gives `1` at `+0`).
 #[inline]

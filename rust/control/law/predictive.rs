@@ -321,7 +321,9 @@ mod tests {
         let mut m = SMatrix::<f64, N, N>::from_fn(|_, _| uniform());
         match kind {
             0 => {}
-            1 => m.iter_mut().for_each(|v| *v *= 10f64.powf(12.0 * uniform())),
+            1 => m
+                .iter_mut()
+                .for_each(|v| *v *= 10f64.powf(12.0 * uniform())),
             2 => m *= 10f64.powf(150.0 * uniform()),
             3 => {
                 let u = SVector::<f64, N>::from_fn(|_, _| uniform());
@@ -370,7 +372,16 @@ mod tests {
                         "N={N} case {case} Nh={nh} Nc={nc} Y={y:e} cb={cb}: {f:?} != {r:?}"
                     );
                 }
-                (Err(Error::Model { name: a, message: b }), Err(Error::Model { name: c, message: d })) => {
+                (
+                    Err(Error::Model {
+                        name: a,
+                        message: b,
+                    }),
+                    Err(Error::Model {
+                        name: c,
+                        message: d,
+                    }),
+                ) => {
                     assert_eq!((a, b), (c, d));
                     failures += 1;
                 }
@@ -385,7 +396,10 @@ mod tests {
         ] {
             assert!(matches!(g, Err(Error::Model { .. })));
         }
-        assert!(compared > 300, "N={N}: {compared} compared, {failures} refused");
+        assert!(
+            compared > 300,
+            "N={N}: {compared} compared, {failures} refused"
+        );
     }
 
     #[test]
