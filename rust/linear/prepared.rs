@@ -39,6 +39,27 @@ fn rows<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
     format!("[{}]", (0..N).map(row).collect::<Vec<_>>().join(", "))
 }
 
+/// The mantissa bits of a double.
+const MANTISSA: u64 = (1 << 52) - 1;
+
+/// `2f64.powi(x.log2().round() as i32)` for a finite `x > 0`, read from the exponent bits:
+/// `2^e` or `2^(e+1)` for `x = m 2^e` as `m` lies below or above `sqrt 2`. Near that boundary
+/// (within `2^-20` relative, where libm's rounded `log2` decides) and for subnormal `x` or a
+/// result outside the normal range, the libm formula itself.
+fn nearest_power_of_two(x: f64) -> f64 {
+    const SQRT_2_MANTISSA: u64 = std::f64::consts::SQRT_2.to_bits() & MANTISSA;
+    let bits = x.to_bits();
+    let mantissa = bits & MANTISSA;
+    let e = ((bits >> 52) & 0x7ff) as i32 - 1023;
+    let k = e + i32::from(mantissa > SQRT_2_MANTISSA);
+    if x.is_normal() && mantissa.abs_diff(SQRT_2_MANTISSA) > 1 << 32 && (-1022..=1023).contains(&k)
+    {
+        f64::from_bits(((k + 1023) as u64) << 52)
+    } else {
+        2f64.powi(x.log2().round() as i32)
+    }
+}
+
 impl<const N: usize, const K: usize> PreparedModel<N, K> {
     /// Inverts `CB` (refusing a singular or badly conditioned one, beyond `max_condition`) and
     /// lets the law prepare its part.
@@ -60,7 +81,7 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
         // determinant of a very large or very small but well-conditioned `CB` representable.
         let largest = cb.amax();
         let scale = if largest > 0.0 {
-            2f64.powi(largest.log2().round() as i32)
+            nearest_power_of_two(largest)
         } else {
             1.0
         };
@@ -115,5 +136,58 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
     {
         let d = Dims::<N, K>::discretize(&plant.model_linearization(s, u), ts)?;
         Self::new(d, output.project(&d), max_condition, law)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The formula `nearest_power_of_two` replaces.
+    fn libm(x: f64) -> f64 {
+        2f64.powi(x.log2().round() as i32)
+    }
+
+    #[test]
+    fn nearest_power_of_two_is_the_libm_formula() {
+        let boundary = std::f64::consts::SQRT_2.to_bits() & MANTISSA;
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut checked = 0;
+        for exponent in 0..0x7ffu64 {
+            // Random mantissas, the powers of two, and mantissas about the boundary and the
+            // edges of the band left to libm.
+            let mut mantissas: Vec<u64> = (0..64).map(|_| rng.random::<u64>() & MANTISSA).collect();
+            mantissas.extend([0, 1, MANTISSA]);
+            for centre in [boundary, boundary - (1 << 32), boundary + (1 << 32)] {
+                mantissas.extend((0..16).map(|d| centre - 8 + d));
+            }
+            for m in mantissas {
+                let x = f64::from_bits((exponent << 52) | m);
+                assert_eq!(
+                    nearest_power_of_two(x).to_bits(),
+                    libm(x).to_bits(),
+                    "x = {x:e}"
+                );
+                checked += 1;
+            }
+        }
+        for x in [
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-310,
+            f64::MAX,
+            1.0,
+            1e300,
+            1e-300,
+        ] {
+            assert_eq!(
+                nearest_power_of_two(x).to_bits(),
+                libm(x).to_bits(),
+                "x = {x:e}"
+            );
+        }
+        assert!(checked > 200_000);
     }
 }
