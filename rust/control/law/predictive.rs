@@ -91,9 +91,10 @@ impl PredictiveHorizon {
     /// `K_h`, `K_g` for `CB` (eq. 74). Fails if some `l_k P^T P + Y I` is not positive definite,
     /// which happens only for a singular `CB` with `Y = 0`.
     ///
-    /// The `Nh` factorizations and solves run on stack arrays with fixed loop bounds (unrolled
-    /// for small `N`); they repeat, operation for operation, nalgebra's `cholesky()` and
-    /// `solve()` (`gains_nalgebra`, the test oracle), so the gains are the same bits.
+    /// The `Nh` factorizations and solves run on stack arrays with fixed loop bounds, two
+    /// eigenvalues side by side; per entry they repeat, operation for operation, nalgebra's
+    /// `cholesky()` and `solve()` (`gains_nalgebra`, the test oracle), so the gains are the
+    /// same bits.
     pub fn gains<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
@@ -112,64 +113,84 @@ impl PredictiveHorizon {
 
     /// `sum_k w_k (l_k P^T P + Y I)^-1 P^T` for both weights, in nalgebra's order of
     /// operations; `None` when a factorization meets a pivot that is not positive.
+    ///
+    /// Two eigenvalues at a time, one per lane of `[f64; LANES]`: the compiler packs the lanes
+    /// (one `divpd`/`sqrtpd` for two divisions or roots), and the divider's throughput is what
+    /// bounds this function on small `N`. An odd last eigenvalue fills both lanes and is added
+    /// once; the sums over `k` keep their order (lane 0, then lane 1).
+    // Index loops: each line is one of nalgebra's operations on entry `(i, j)` of lane `t`.
+    #[allow(clippy::needless_range_loop)]
     #[inline]
     fn solve_sum<const N: usize>(
         &self,
         ptp: &SMatrix<f64, N, N>,
         pt: &SMatrix<f64, N, N>,
     ) -> Option<PredictiveGains<N>> {
-        let mut k_h = SMatrix::<f64, N, N>::zeros();
-        let mut k_g = SMatrix::<f64, N, N>::zeros();
-        for ((&l, &a), &b) in self
+        let mut sum_h = [[0.0f64; N]; N];
+        let mut sum_g = [[0.0f64; N]; N];
+        for ((l, w_h), w_g) in self
             .eigenvalues
-            .iter()
-            .zip(&self.weight_h)
-            .zip(&self.weight_g)
+            .chunks(LANES)
+            .zip(self.weight_h.chunks(LANES))
+            .zip(self.weight_g.chunks(LANES))
         {
+            let l: [f64; LANES] = std::array::from_fn(|t| l[t.min(l.len() - 1)]);
             // `m = l P^T P + Y I`, lower triangle, column-major (`c[j][i]` = entry `(i, j)`);
             // the factor `L` overwrites it (`Cholesky::new`: the upper triangle is never read).
-            let mut c = [[0.0f64; N]; N];
+            let mut c = [[[0.0f64; LANES]; N]; N];
             for j in 0..N {
                 for i in j..N {
-                    c[j][i] = ptp[(i, j)] * l;
+                    for t in 0..LANES {
+                        c[j][i][t] = ptp[(i, j)] * l[t];
+                    }
                 }
-                c[j][j] += self.y_weight;
+                for t in 0..LANES {
+                    c[j][j][t] += self.y_weight;
+                }
             }
             for j in 0..N {
                 for k in 0..j {
                     // `col_j[j..].axpy(-L[j][k], col_k[j..], 1)`.
                     let f = c[k][j];
                     for i in j..N {
-                        c[j][i] = -f * c[k][i] + c[j][i];
+                        for t in 0..LANES {
+                            c[j][i][t] += -f[t] * c[k][i][t];
+                        }
                     }
                 }
                 // nalgebra refuses a zero pivot, then one whose square root fails (< 0, NaN).
                 let d = c[j][j];
-                if !(d > 0.0) {
+                if !(d[0] > 0.0 && d[1] > 0.0) {
                     return None;
                 }
-                let s = d.sqrt();
+                let s = [d[0].sqrt(), d[1].sqrt()];
                 c[j][j] = s;
                 for i in j + 1..N {
-                    c[j][i] /= s;
+                    for t in 0..LANES {
+                        c[j][i][t] /= s[t];
+                    }
                 }
             }
-            // `L L^T X = P^T`, the columns of `X` side by side (`x[i]` is row `i`).
-            let mut x = [[0.0f64; N]; N];
-            for (i, row) in x.iter_mut().enumerate() {
-                for (col, v) in row.iter_mut().enumerate() {
-                    *v = pt[(i, col)];
+            // `L L^T X = P^T`, one right-hand side per column of `x[i][col]`.
+            let mut x = [[[0.0f64; LANES]; N]; N];
+            for i in 0..N {
+                for col in 0..N {
+                    x[i][col] = [pt[(i, col)]; LANES];
                 }
             }
             // Forward: `b_i /= L_ii`, then `b[i+1..].axpy(-b_i, L[i+1.., i], 1)`.
             for i in 0..N {
                 for col in 0..N {
-                    x[i][col] /= c[i][i];
+                    for t in 0..LANES {
+                        x[i][col][t] /= c[i][i][t];
+                    }
                 }
                 for r in i + 1..N {
                     let l_ri = c[i][r];
                     for col in 0..N {
-                        x[r][col] = -x[i][col] * l_ri + x[r][col];
+                        for t in 0..LANES {
+                            x[r][col][t] += -x[i][col][t] * l_ri[t];
+                        }
                     }
                 }
             }
@@ -177,21 +198,30 @@ impl PredictiveHorizon {
             // product summed from `0.0` in index order (fewer than eight terms).
             for i in (0..N).rev() {
                 for col in 0..N {
-                    let mut dot = 0.0;
+                    let mut dot = [0.0f64; LANES];
                     for k in i + 1..N {
-                        dot += c[i][k] * x[k][col];
+                        for t in 0..LANES {
+                            dot[t] += c[i][k][t] * x[k][col][t];
+                        }
                     }
-                    x[i][col] = (x[i][col] - dot) / c[i][i];
+                    for t in 0..LANES {
+                        x[i][col][t] = (x[i][col][t] - dot[t]) / c[i][i][t];
+                    }
                 }
             }
-            for (i, row) in x.iter().enumerate() {
-                for (col, &v) in row.iter().enumerate() {
-                    k_h[(i, col)] += v * a;
-                    k_g[(i, col)] += v * b;
+            for (t, (&a, &b)) in w_h.iter().zip(w_g).enumerate() {
+                for i in 0..N {
+                    for col in 0..N {
+                        sum_h[i][col] += x[i][col][t] * a;
+                        sum_g[i][col] += x[i][col][t] * b;
+                    }
                 }
             }
         }
-        Some(PredictiveGains { k_h, k_g })
+        Some(PredictiveGains {
+            k_h: SMatrix::from_fn(|i, col| sum_h[i][col]),
+            k_g: SMatrix::from_fn(|i, col| sum_g[i][col]),
+        })
     }
 
     /// `gains` with nalgebra's `cholesky()` and `solve()`: the reference `gains` reproduces bit
@@ -229,6 +259,9 @@ impl PredictiveHorizon {
 
 /// Largest `N` on which `gains` uses its own loops (nalgebra's beyond).
 const UNROLLED_MAX: usize = 8;
+
+/// Eigenvalues factorized side by side in `solve_sum`.
+const LANES: usize = 2;
 
 #[cold]
 fn not_positive_definite() -> Error {
