@@ -314,17 +314,22 @@ where
                 next
             }
             None => {
-                let held = self.models.make(
-                    &self.plant,
-                    &self.law,
-                    s,
-                    r,
-                    self.memory.last_tau.as_ref(),
-                )?;
+                // Read where `make` returned it and copied once into the memory (a move out
+                // of the `Result` and a fresh `Some` cost two more copies of the model).
+                let made =
+                    self.models
+                        .make(&self.plant, &self.law, s, r, self.memory.last_tau.as_ref());
+                let held = match &made {
+                    Ok(held) => held,
+                    Err(err) => return Err(err.clone()),
+                };
                 let next = self.advance::<EXTRA>(s, r, r_next, Some(&held.model))?;
                 commit_estimator(&mut self.memory.estimator, &next, &held.model);
                 if self.models.keeps() {
-                    self.memory.model = Some(held);
+                    match &mut self.memory.model {
+                        Some(kept) => *kept = *held,
+                        empty => *empty = Some(*held),
+                    }
                 }
                 next
             }
