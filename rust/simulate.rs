@@ -155,8 +155,8 @@ where
                         other => other,
                     })
             };
-            // The first model (`n >= 1`: validated), sequentially: its error is the first step's, and it stands in
-            // for any model that fails below (that result is never returned).
+            // The first model (`n >= 1`: validated), sequentially: its error is the first
+            // step's, and it stands in for any model that fails below (never returned then).
             let first_model = model_at(0)?;
             let mut models = Vec::with_capacity(n);
             models.push(first_model);

@@ -226,7 +226,7 @@ impl PredictiveHorizon {
 
     /// `gains` with nalgebra's `cholesky()` and `solve()`: the reference `gains` reproduces bit
     /// for bit (tested), and the path taken for `N > UNROLLED_MAX`.
-    pub fn gains_nalgebra<const N: usize>(
+    pub(crate) fn gains_nalgebra<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
         lambda1: f64,
