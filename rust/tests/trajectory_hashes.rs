@@ -320,3 +320,41 @@ fn every_trajectory_is_bit_identical_to_the_pinned_hash() {
     assert_eq!(got.len(), 54);
     assert_eq!(got.as_slice(), PINNED, "a trajectory changed");
 }
+
+/// The whole 300 s of paper_main (30,000 steps) for the stable preset's three laws
+/// (`model = "reference"`): about 14 % of its models take the structured hold's squaring path
+/// (`||Z||_1 > 0.5`), and a change of that path once left every 4 s run above unchanged while
+/// it changed these runs in the last bits (session 5, CHANGELOG). Computed at f05bd1a.
+const PINNED_PAPER_MAIN: &[(&str, u64)] = &[
+    ("ditsmc", 0x08d71ba070b0e85a),
+    ("aditsmc", 0xf43fb57833ad3871),
+    ("ditsmpc", 0xec67e4022750c44d),
+];
+
+#[test]
+fn a_whole_paper_main_run_is_bit_identical_to_its_pinned_hash() {
+    let sc = Scenario::with_reference(
+        &Reference::sin_cos(),
+        r#""duration": 300.0, "torque_noise_sigma": 0.025, "settling_time": 5.0"#,
+    )
+    .unwrap();
+    let got: Vec<(&str, u64)> = [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc]
+        .into_iter()
+        .map(|method| {
+            let c = Controller::new(Arm2::default(), ControllerConfig::stable(method)).unwrap();
+            let res = simulate(&c, &sc, 0, true).unwrap();
+            assert!(res.success, "{}", res.message);
+            (method.name(), hash(&res))
+        })
+        .collect();
+    if std::env::var_os("DITSMPC_PRINT_HASHES").is_some() {
+        for (m, h) in &got {
+            println!("    (\"{m}\", 0x{h:016x}),");
+        }
+    }
+    assert_eq!(
+        got.as_slice(),
+        PINNED_PAPER_MAIN,
+        "a paper_main trajectory changed"
+    );
+}
