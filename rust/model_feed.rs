@@ -248,15 +248,24 @@ where
     };
     std::thread::scope(|scope| {
         scope.spawn(|| stream.produce());
-        let out = body(StreamedModels {
+        // Stops the producer however `body` ends (a panic included), so the scope can join it.
+        let _stop = StopOnDrop(&stream);
+        body(StreamedModels {
             stream: &stream,
             chunk: Vec::new(),
             first: 0,
             error: None,
-        });
-        stream.stop();
-        out
+        })
     })
+}
+
+/// Calls `Stream::stop` when dropped.
+struct StopOnDrop<'s, 'a, T>(&'s Stream<'a, T>);
+
+impl<T> Drop for StopOnDrop<'_, '_, T> {
+    fn drop(&mut self) {
+        self.0.stop();
+    }
 }
 
 /// The model along the reference at step `k`, its error naming the step.
@@ -411,6 +420,17 @@ mod tests {
         let sc = scenario(Some(2000), 1e7);
         let expected = prepared(&c, &sc, 3, false).unwrap_err();
         assert_eq!(simulate(&c, &sc, 3, false).unwrap_err(), expected);
+    }
+
+    #[test]
+    fn a_loop_that_panics_stops_the_producer_instead_of_hanging() {
+        let c = controller(Method::Ditsmc);
+        let sc = scenario(None, 0.025); // 12 chunks: the producer would wait for room ahead
+        let flag = AtomicBool::new(false);
+        let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            with_streamed_models(&c, &sc, &flag, |_feed| -> () { panic!("the loop failed") })
+        }));
+        assert!(out.is_err());
     }
 
     #[test]
