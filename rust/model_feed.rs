@@ -35,18 +35,44 @@ pub enum Fed<'a, const N: usize, const K: usize> {
     Stopped,
 }
 
-/// A source of the models along the reference, one step at a time, in order.
-pub trait ModelFeed<const N: usize, const K: usize> {
-    fn model(&mut self, k: usize) -> Fed<'_, N, K>;
+/// Where the loop takes each step's model from. One type rather than a trait, so that the
+/// closed loop is compiled once: with two instances of it the compiler stopped inlining the
+/// plant's step into either, about 90 instructions more per 2-DOF step (callgrind).
+pub enum Feed<'s, 'a, const N: usize, const K: usize> {
+    /// No models along the reference: the controller makes its own.
+    Own,
+    /// Prepared for a batch and shared by its seeds.
+    Shared(&'s [PreparedModel<N, K>]),
+    /// Streamed beside a single run.
+    Streamed(StreamedModels<'s, 'a, PreparedModel<N, K>>),
 }
 
-/// The models prepared for a batch (`None`: the controller makes its own).
-impl<const N: usize, const K: usize> ModelFeed<N, K> for Option<&[PreparedModel<N, K>]> {
+impl<const N: usize, const K: usize> Feed<'_, '_, N, K> {
+    /// The models of `prepare` (`None`: the controller makes its own).
+    pub fn prepared(models: Option<&[PreparedModel<N, K>]>) -> Feed<'_, '_, N, K> {
+        models.map_or(Feed::Own, Feed::Shared)
+    }
+
+    /// The model of step `k` (asked for in order).
     #[inline(always)]
-    fn model(&mut self, k: usize) -> Fed<'_, N, K> {
+    pub fn model(&mut self, k: usize) -> Fed<'_, N, K> {
         match self {
-            Some(m) => Fed::Model(&m[k]),
-            None => Fed::Own,
+            Feed::Own => Fed::Own,
+            Feed::Shared(m) => Fed::Model(&m[k]),
+            Feed::Streamed(s) => s.model(k),
+        }
+    }
+
+    /// Whether a stream failed (the loop then saw `Fed::Stopped`).
+    pub fn failed(&self) -> bool {
+        matches!(self, Feed::Streamed(s) if s.failed())
+    }
+
+    /// After the loop: a stream's first error (`StreamedModels::finish`).
+    pub fn finish(self) -> Result<()> {
+        match self {
+            Feed::Streamed(s) => s.finish(),
+            _ => Ok(()),
         }
     }
 }
@@ -155,9 +181,7 @@ pub struct StreamedModels<'s, 'a, T> {
     error: Option<Error>,
 }
 
-impl<const N: usize, const K: usize> ModelFeed<N, K>
-    for StreamedModels<'_, '_, PreparedModel<N, K>>
-{
+impl<const N: usize, const K: usize> StreamedModels<'_, '_, PreparedModel<N, K>> {
     #[inline(always)]
     fn model(&mut self, k: usize) -> Fed<'_, N, K> {
         if k >= self.first + self.chunk.len() && !self.next_chunk(k) {
@@ -229,10 +253,7 @@ where
     let n = scenario.n_steps();
     let make = |c: usize| -> Result<Vec<PreparedModel<N, K>>> {
         (c * STREAM_CHUNK..((c + 1) * STREAM_CHUNK).min(n))
-            .map(|k| match cancel.load(Ordering::Relaxed) {
-                true => Err(Error::Cancelled),
-                false => model_at_step(controller, scenario, k),
-            })
+            .map(|k| model_at_step(controller, scenario, k, cancel))
             .collect()
     };
     let stream = Stream {
@@ -268,15 +289,20 @@ impl<T> Drop for StopOnDrop<'_, '_, T> {
     }
 }
 
-/// The model along the reference at step `k`, its error naming the step.
+/// The model along the reference at step `k`, its error naming the step; `Error::Cancelled`
+/// once `cancel` is set (checked before each model, by `prepare` and by a stream alike).
 pub fn model_at_step<P: Plant<N, K>, const N: usize, const K: usize>(
     controller: &Controller<P, N, K>,
     scenario: &Scenario,
     k: usize,
+    cancel: &AtomicBool,
 ) -> Result<PreparedModel<N, K>>
 where
     Dims<N, K>: Discretize<N, K>,
 {
+    if cancel.load(Ordering::Relaxed) {
+        return Err(Error::Cancelled);
+    }
     controller
         .reference_model(&scenario.reference_at::<N>(k).q)
         .map_err(|e| match e {

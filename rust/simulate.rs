@@ -14,7 +14,7 @@ use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::linear::{Dims, Discretize, PreparedModel};
 use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator, Metrics};
-use crate::model_feed::{model_at_step, with_streamed_models, Fed, ModelFeed};
+use crate::model_feed::{model_at_step, with_streamed_models, Fed, Feed};
 use crate::monte_carlo::MAX_THREADS;
 use crate::plant::{all_finite, FullState, Plant};
 use crate::scenario::Scenario;
@@ -121,12 +121,7 @@ where
                     &own
                 }
             };
-            let model_at = |k: usize| -> Result<PreparedModel<N, K>> {
-                match cancel.load(Ordering::Relaxed) {
-                    true => Err(Error::Cancelled),
-                    false => model_at_step(controller, scenario, k),
-                }
-            };
+            let model_at = |k: usize| model_at_step(controller, scenario, k, cancel);
             // The first model (`n >= 1`: validated), sequentially: its error is the first
             // step's, and it stands in for any model that fails below (never returned then).
             let first_model = model_at(0)?;
@@ -214,7 +209,7 @@ where
         controller,
         scenario,
         plant,
-        &mut models.as_deref().map(Vec::as_slice),
+        &mut Feed::prepared(models.as_deref().map(Vec::as_slice)),
         seed,
         record,
         &AtomicBool::new(false),
@@ -240,7 +235,7 @@ pub fn run_cancellable<P: Plant<N, K>, const N: usize, const K: usize>(
 where
     Dims<N, K>: Discretize<N, K>,
 {
-    let mut feed = models.as_deref().map(Vec::as_slice);
+    let mut feed = Feed::prepared(models.as_deref().map(Vec::as_slice));
     match run_loop(controller, scenario, plant, &mut feed, seed, record, cancel) {
         (_, true) => Err(Error::Cancelled),
         (res, false) => Ok(res),
@@ -250,11 +245,11 @@ where
 /// The closed loop; the flag says whether it was cancelled or the feed stopped (then the
 /// result is partial).
 #[inline]
-fn run_loop<P: Plant<N, K>, F: ModelFeed<N, K>, const N: usize, const K: usize>(
+fn run_loop<P: Plant<N, K>, const N: usize, const K: usize>(
     controller: &Controller<P, N, K>,
     scenario: &Scenario,
     plant: &P,
-    models: &mut F,
+    models: &mut Feed<'_, '_, N, K>,
     seed: u64,
     record: bool,
     cancel: &AtomicBool,
@@ -264,7 +259,7 @@ where
 {
     let check_every = (CANCEL_CHECK_WORK / scenario.work_per_step()).clamp(1.0, 4096.0) as usize;
     let mut countdown = check_every;
-    let mut cancelled = false;
+    let mut stopped = false;
     let mut ctrl = controller.clone();
     ctrl.reset();
     let mut rng = rng_for_seed(seed);
@@ -326,7 +321,7 @@ where
             if countdown == 0 {
                 countdown = check_every;
                 if cancel.load(Ordering::Relaxed) {
-                    cancelled = true;
+                    stopped = true;
                     break 'segments;
                 }
             }
@@ -348,7 +343,7 @@ where
                 Fed::Model(m) => ctrl.step_with_model(&measured, &r, &r_next, m),
                 Fed::Own => ctrl.step(&measured, &r, &r_next),
                 Fed::Stopped => {
-                    cancelled = true;
+                    stopped = true;
                     break 'segments;
                 }
             };
@@ -438,7 +433,7 @@ where
             failed_step,
             trajectory: traj,
         },
-        cancelled,
+        stopped,
     )
 }
 
@@ -474,7 +469,8 @@ where
     // One run uses each model once: streamed beside the loop (model_feed.rs), bit-identical
     // to preparing them first.
     let plant = prepare_plant(controller, scenario)?;
-    with_streamed_models(controller, scenario, cancel, |mut feed| {
+    with_streamed_models(controller, scenario, cancel, |streamed| {
+        let mut feed = Feed::Streamed(streamed);
         let (res, stopped) = run_loop(
             controller, scenario, &plant, &mut feed, seed, record, cancel,
         );

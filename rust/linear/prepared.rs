@@ -4,6 +4,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::binary::{exponent, power_of_two, MANTISSA};
 use super::discretize::{Dims, DiscreteModel, Discretize};
 use super::output::{OutputMap, OutputModel};
 use crate::control::law::{AnyLaw, LawData};
@@ -39,22 +40,17 @@ fn rows<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
     format!("[{}]", (0..N).map(row).collect::<Vec<_>>().join(", "))
 }
 
-/// The mantissa bits of a double.
-const MANTISSA: u64 = (1 << 52) - 1;
-
 /// `2f64.powi(x.log2().round() as i32)` for a finite `x > 0`, read from the exponent bits:
 /// `2^e` or `2^(e+1)` for `x = m 2^e` as `m` lies below or above `sqrt 2`. Near that boundary
 /// (within `2^-20` relative, where libm's rounded `log2` decides) and for subnormal `x` or a
 /// result outside the normal range, the libm formula itself.
 fn nearest_power_of_two(x: f64) -> f64 {
     const SQRT_2_MANTISSA: u64 = std::f64::consts::SQRT_2.to_bits() & MANTISSA;
-    let bits = x.to_bits();
-    let mantissa = bits & MANTISSA;
-    let e = ((bits >> 52) & 0x7ff) as i32 - 1023;
-    let k = e + i32::from(mantissa > SQRT_2_MANTISSA);
+    let mantissa = x.to_bits() & MANTISSA;
+    let k = exponent(x) + i32::from(mantissa > SQRT_2_MANTISSA);
     if x.is_normal() && mantissa.abs_diff(SQRT_2_MANTISSA) > 1 << 32 && (-1022..=1023).contains(&k)
     {
-        f64::from_bits(((k + 1023) as u64) << 52)
+        power_of_two(k)
     } else {
         2f64.powi(x.log2().round() as i32)
     }

@@ -36,6 +36,8 @@
 
 use nalgebra::SMatrix;
 
+use super::binary::{exponent, power_of_two};
+
 /// Largest `||Z||_1` summed directly: at most 19 terms (0.5^19 / 20! < 2^-56 is reached by 14).
 pub const SERIES_NORM_MAX: f64 = 0.5;
 /// Largest number of squarings: `||Z||_1 <= 0.5 * 2^4 = 8`. The accuracy tests (against
@@ -79,11 +81,6 @@ fn column_sums<const N: usize>(p: &Block<N>, q: &Block<N>) -> (f64, f64) {
     (p_max, q_max)
 }
 
-/// `2^m` for `|m| <= MAX_BALANCE`, exactly (built from its exponent bits).
-fn power_of_two(m: i32) -> f64 {
-    f64::from_bits(((1023 + m) as u64) << 52)
-}
-
 /// `||D Z D^-1||_1 = max(c h p_max, h / c + h q_max)` for `D = diag(I, c I)`, `c = 2^m`.
 fn balanced_norm(p_max: f64, q_max: f64, h: f64, m: i32) -> f64 {
     let c = power_of_two(m);
@@ -101,7 +98,7 @@ fn balance(p_max: f64, q_max: f64, h: f64) -> (i32, f64) {
         return best;
     }
     let centre = if p_max.is_normal() {
-        -((((p_max.to_bits() >> 52) & 0x7ff) as i32 - 1023) >> 1)
+        -(exponent(p_max) >> 1)
     } else {
         // No (or negligible) position feedback: only `h / c` can be reduced.
         MAX_BALANCE

@@ -160,10 +160,10 @@ impl PredictiveHorizon {
                 }
                 // nalgebra refuses a zero pivot, then one whose square root fails (< 0, NaN).
                 let d = c[j][j];
-                if !(d[0] > 0.0 && d[1] > 0.0) {
+                if !d.iter().all(|&v| v > 0.0) {
                     return None;
                 }
-                let s = [d[0].sqrt(), d[1].sqrt()];
+                let s = d.map(f64::sqrt);
                 c[j][j] = s;
                 for i in j + 1..N {
                     for t in 0..LANES {
