@@ -8,6 +8,7 @@ mod controller;
 mod convert;
 mod flexible;
 mod hydraulic;
+mod lanes;
 mod plant;
 mod qp;
 mod serial;
@@ -38,6 +39,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("_plant_from_json", m.getattr("plant_from_json")?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(qp::constrained_qp, m)?)?;
+    m.add_function(wrap_pyfunction!(lanes::lane_math, m)?)?;
     m.add_function(wrap_pyfunction!(batch::monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::metrics, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;

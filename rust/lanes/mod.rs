@@ -1,0 +1,217 @@
+//! Lanes: an `f64`-like type of `LANES` lanes, so that one kernel written once over [`Lane`]
+//! runs on one value (`f64`, the scalar twin) or on four at a time (`F64x4`, AVX2), with the
+//! SAME BITS in every lane. This is the foundation of issue 18 (seeds of a Monte Carlo batch
+//! in SIMD lanes): row `k` of a lane batch can equal the scalar run of seed `k` only if every
+//! operation on a lane rounds exactly as the scalar one does.
+//!
+//! # The bit-identity rule
+//!
+//! A kernel generic over [`Lane`] uses only operations whose result is defined by IEEE 754
+//! to the bit and is computed identically by the scalar (SSE2 `*sd`) and the packed
+//! (AVX `*pd`) instruction:
+//!
+//! - `+ - * /` (correctly rounded, round-to-nearest-even, no flush to zero: the process keeps
+//!   the default MXCSR), negation and `abs` (sign bit only), comparisons (ordered, quiet:
+//!   false on NaN, like Rust's `<`), `select`, `round` (to nearest, ties to even: `roundpd`
+//!   with `_MM_FROUND_TO_NEAREST_INT` and `f64::round_ties_even`), and the bit operations
+//!   on the 64-bit patterns ([`Lane::bits_and`] and its siblings).
+//! - NO fused multiply-add: `mul_add` without hardware FMA is a slow software call, and a
+//!   fused product on one path only changes the rounding. Rust never contracts `a * b + c`
+//!   by itself, and the crate does not enable the `fma` target feature.
+//! - No approximate instruction (`rcp`, `rsqrt`), no `sqrt`-free tricks that differ, no
+//!   library call inside the vector part. A lane the kernel does not cover (out of range, NaN,
+//!   infinite) is recomputed per lane by the same library function on both paths
+//!   ([`fallback`]), so its bits agree too.
+//! - The operations are written in the same order on both paths (the kernel is one generic
+//!   function); the compiler does not reassociate floating-point arithmetic.
+//!
+//! NaN payloads: a kernel's fallback replaces every lane whose input is NaN, so no payload
+//! produced inside the vector part reaches a result.
+//!
+//! # Picking the path
+//!
+//! [`Path::best`] is the widest path the CPU offers (AVX2 after `is_x86_feature_detected!`,
+//! otherwise the scalar twin; non-x86 targets always take the scalar twin). `F64x4` is only
+//! created inside `#[target_feature(enable = "avx2")]` functions reached after that check
+//! (the slice entries of `trig.rs` and `pow.rs`); the wheel stays portable.
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2;
+pub mod pow;
+mod scalar;
+pub mod trig;
+
+use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx2::F64x4;
+
+/// The lane mask of a [`Lane`] type: one boolean per lane (`bool` for the scalar twin; for
+/// AVX2, a lane is true when the sign bit of its 64-bit pattern is set, as `blendv` and
+/// `movemask` read it).
+pub trait LaneMask:
+    Copy + BitAnd<Output = Self> + BitOr<Output = Self> + BitXor<Output = Self> + Not<Output = Self>
+{
+    /// Bit `i` set when lane `i` is true.
+    fn bitmask(self) -> u32;
+    /// Any lane true.
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.bitmask() != 0
+    }
+}
+
+impl LaneMask for bool {
+    #[inline(always)]
+    fn bitmask(self) -> u32 {
+        self as u32
+    }
+}
+
+/// A `Copy` `f64`-like value of [`Lane::LANES`] lanes. Every method acts lane by lane and
+/// follows the bit-identity rule of this module.
+pub trait Lane:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// The number of lanes.
+    const LANES: usize;
+    /// One boolean per lane.
+    type Mask: LaneMask;
+    /// `[f64; LANES]`.
+    type Array: Copy + AsRef<[f64]> + AsMut<[f64]>;
+
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Lane `i` from `a[i]`.
+    fn from_array(a: Self::Array) -> Self;
+    /// Lane `i` into `a[i]`.
+    fn to_array(self) -> Self::Array;
+    /// Every lane from the first `LANES` entries of `s`; `None` if `s` is shorter.
+    #[inline(always)]
+    fn from_slice(s: &[f64]) -> Option<Self> {
+        let mut a = Self::splat(0.0).to_array();
+        let src = s.get(..Self::LANES)?;
+        a.as_mut().copy_from_slice(src);
+        Some(Self::from_array(a))
+    }
+    /// `|x|` (clears the sign bit).
+    fn abs(self) -> Self;
+    /// `self < o`.
+    fn lt(self, o: Self) -> Self::Mask;
+    /// `self <= o`.
+    fn le(self, o: Self) -> Self::Mask;
+    /// `self > o`.
+    fn gt(self, o: Self) -> Self::Mask;
+    /// `self >= o`.
+    fn ge(self, o: Self) -> Self::Mask;
+    /// `self == o` (false on NaN; `-0 == +0`).
+    fn eq(self, o: Self) -> Self::Mask;
+    /// `a` where `m`, else `b`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Round to the nearest integer, ties to even (`-0.4 -> -0.0`, NaN stays NaN).
+    fn round(self) -> Self;
+    /// Bitwise `and` of the 64-bit patterns with `m`.
+    fn bits_and(self, m: u64) -> Self;
+    /// Bitwise `or` of the 64-bit patterns with `m`.
+    fn bits_or(self, m: u64) -> Self;
+    /// Wrapping 64-bit integer addition of `m` to the patterns.
+    fn bits_add(self, m: u64) -> Self;
+    /// Wrapping 64-bit integer subtraction of the patterns of `o` from those of `self`.
+    fn bits_sub(self, o: Self) -> Self;
+    /// Logical right shift of the patterns by `n < 64`.
+    fn bits_shr(self, n: u32) -> Self;
+    /// Left shift of the patterns by `n < 64`.
+    fn bits_shl(self, n: u32) -> Self;
+    /// The lanes whose pattern has bit `n < 64` set.
+    fn bit_set(self, n: u32) -> Self::Mask;
+}
+
+/// Which implementation of the lane kernels runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Path {
+    /// The scalar twin (`f64`, one lane).
+    Scalar,
+    /// Four lanes of AVX2 (x86-64 only).
+    Avx2,
+}
+
+impl Path {
+    /// The widest path this CPU can run.
+    pub fn best() -> Path {
+        if Path::Avx2.available() {
+            Path::Avx2
+        } else {
+            Path::Scalar
+        }
+    }
+
+    /// Whether this CPU can run the path.
+    pub fn available(self) -> bool {
+        match self {
+            Path::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            Path::Avx2 => false,
+        }
+    }
+
+    /// The path of a name (`"scalar"`, `"avx2"`, `"best"`).
+    pub fn from_name(name: &str) -> Option<Path> {
+        match name {
+            "scalar" => Some(Path::Scalar),
+            "avx2" => Some(Path::Avx2),
+            "best" => Some(Path::best()),
+            _ => None,
+        }
+    }
+}
+
+/// Replace lane `i` of `out` by `f(x[i])` for every lane `i` of `bad`: the per-lane exact path
+/// of a kernel, taken identically on every path (one library call per covered lane).
+#[inline(always)]
+pub fn fallback<L: Lane>(bad: L::Mask, x: L, out: L, f: impl Fn(f64) -> f64) -> L {
+    let bits = bad.bitmask();
+    if bits == 0 {
+        return out;
+    }
+    let xa = x.to_array();
+    let mut oa = out.to_array();
+    for (i, (o, xi)) in oa.as_mut().iter_mut().zip(xa.as_ref()).enumerate() {
+        if bits & (1 << i) != 0 {
+            *o = f(*xi);
+        }
+    }
+    L::from_array(oa)
+}
+
+/// Apply a lane kernel to a slice on the chosen path: `out[i] = f(x[i])`. The tail shorter
+/// than `LANES` is padded with `pad` (any value inside the kernel's range) and dropped.
+#[inline(always)]
+pub(crate) fn map_slice<L: Lane, const M: usize>(
+    x: &[f64],
+    out: &mut [&mut [f64]; M],
+    pad: f64,
+    f: impl Fn(L) -> [L; M],
+) {
+    let n = out.iter().map(|o| o.len()).fold(x.len(), usize::min);
+    let mut i = 0;
+    while i < n {
+        let take = L::LANES.min(n - i);
+        let mut a = L::splat(pad).to_array();
+        a.as_mut()[..take].copy_from_slice(&x[i..i + take]);
+        let r = f(L::from_array(a));
+        for (o, v) in out.iter_mut().zip(r) {
+            o[i..i + take].copy_from_slice(&v.to_array().as_ref()[..take]);
+        }
+        i += take;
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod testing;

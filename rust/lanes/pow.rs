@@ -1,0 +1,212 @@
+//! `pow_positive`: `x^y` for finite `x >= 0` and `0 < y <= 4` (the surface's `|x|^alpha`),
+//! branch-free per lane, the same bits on every [`Path`] (module `lanes`).
+//!
+//! # Method
+//!
+//! 1. **Logarithm in double-double.** `x = 2^e m`, `m` in `[sqrt(1/2), sqrt(2))` (from the bit
+//!    pattern: exponent field and mantissa, one select to halve `m`). With `f = m - 1`
+//!    (exact), `s = f / (2 + f)` is carried as `sh + sl` (the division's remainder by
+//!    Dekker's product), and `ln m = 2 atanh s = 2s + 2 s^3 T(s^2)`, `T` the series
+//!    `sum 1/(2j + 3) s^(2j)`, `j = 0..11` (`|s| <= 0.1716`: the first dropped term is
+//!    `2^-70` relative). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
+//!    exact), summed error-free into `lh + ll`.
+//! 2. **`t = y ln x`** in double-double (Dekker's product, no FMA).
+//! 3. **exp with table-free reduction.** `k = round(th / ln 2)`,
+//!    `r = th - k LN2_HI - k LN2_LO + tl` (the first difference error-free), `|r| <= ln2/2`;
+//!    `e^r = 1 + r + r^2 E(r)` with `E` the Taylor series through `r^14` (coefficients `1/n!`
+//!    rounded to the nearest double, from mpmath; first dropped term `1e-19`), the sum
+//!    `1 + rh` formed with its rounding error recovered; then times `2^k`, built from the
+//!    bits of `k + 1.5 * 2^52`.
+//! 4. **Range.** The kernel covers `x` normal (`2^-1022 <= x <= MAX`) with `|y ln x| <= 700`
+//!    (a normal result, `2^k` normal), and `x = 0` (result `+0`). Every other lane (a
+//!    subnormal, negative, infinite or NaN `x`, a result beyond `e^+-700`) and every lane
+//!    when `y` is outside `(0, 4]` or NaN is computed by `f64::powf` (the platform's libm),
+//!    per lane, on every path.
+
+use super::trig::{fast_two_sum, horner, two_prod, two_sum};
+use super::{fallback, map_slice, Lane, LaneMask, Path};
+use crate::error::{Error, Result};
+
+/// The largest `|y ln x|` of the vector kernel.
+pub const POW_LOG_LIMIT: f64 = 700.0;
+/// The largest `y` of the vector kernel.
+pub const POW_Y_MAX: f64 = 4.0;
+
+const LN2_HI: f64 = 0.6931471805598903;
+const LN2_LO: f64 = 5.497923018708371e-14;
+const INV_LN2: f64 = std::f64::consts::LOG2_E;
+const SQRT2: f64 = std::f64::consts::SQRT_2;
+const SHIFTER: f64 = 6755399441055744.0;
+/// `2^52` plus the exponent bias: `from_bits(E | bits(2^52)) - BIASED` is the exponent `E - 1023`.
+const TWO52: f64 = 4503599627370496.0;
+const MANTISSA: u64 = (1 << 52) - 1;
+const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
+
+/// `1 / (2j + 3)`, `j = 0..12`.
+const T: [f64; 12] = [
+    0.3333333333333333,
+    0.2,
+    0.14285714285714285,
+    0.1111111111111111,
+    0.09090909090909091,
+    0.07692307692307693,
+    0.06666666666666667,
+    0.058823529411764705,
+    0.05263157894736842,
+    0.047619047619047616,
+    0.043478260869565216,
+    0.04,
+];
+/// `1 / (n + 2)!`, `n = 0..13`.
+const E: [f64; 13] = [
+    0.5,
+    0.16666666666666666,
+    0.041666666666666664,
+    0.008333333333333333,
+    0.001388888888888889,
+    0.0001984126984126984,
+    2.48015873015873e-05,
+    2.7557319223985893e-06,
+    2.755731922398589e-07,
+    2.505210838544172e-08,
+    2.08767569878681e-09,
+    1.6059043836821613e-10,
+    1.1470745597729725e-11,
+];
+
+/// `x^y` of every lane for finite `x >= 0`, `0 < y <= 4` (module doc: method, range,
+/// fallback).
+#[inline(always)]
+pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
+    let one = L::splat(1.0);
+    // x = 2^e m, m in [sqrt(1/2), sqrt(2)).
+    let m1 = x.bits_and(MANTISSA).bits_or(ONE_BITS);
+    let big = m1.gt(L::splat(SQRT2));
+    let m = L::select(big, m1 * L::splat(0.5), m1);
+    let e = (x.bits_shr(52).bits_or(TWO52.to_bits()) - L::splat(TWO52 + 1023.0))
+        + L::select(big, one, L::splat(0.0));
+    // ln m = 2s + 2 s^3 T(s^2), s = f / (2 + f) = sh + sl.
+    let f = m - one;
+    let (dh, dl) = fast_two_sum(L::splat(2.0), f);
+    let sh = f / dh;
+    let (ph, pl) = two_prod(sh, dh);
+    let sl = (((f - ph) - pl) - sh * dl) / dh;
+    let s2 = sh * sh;
+    let tail = L::splat(2.0) * (sh * s2) * horner(s2, &T);
+    let (mh, ml) = fast_two_sum(L::splat(2.0) * sh, tail + L::splat(2.0) * sl);
+    // ln x = lh + ll.
+    let (lh, le) = two_sum(e * L::splat(LN2_HI), mh);
+    let (lh, ll) = fast_two_sum(lh, le + ml + e * L::splat(LN2_LO));
+    // t = y ln x = th + tl.
+    let yl = L::splat(y);
+    let (th, te) = two_prod(yl, lh);
+    let (th, tl) = fast_two_sum(th, te + yl * ll);
+    // e^t = 2^k e^r.
+    let k = (th * L::splat(INV_LN2)).round();
+    let (a, ae) = two_sum(th, -(k * L::splat(LN2_HI)));
+    let (rh, rl) = fast_two_sum(a, (ae + tl) - k * L::splat(LN2_LO));
+    let w = one + rh;
+    let we = (one - w) + rh;
+    let p = w + (we + (rl + ((rh * rh) * horner(rh, &E) + rh * rl)));
+    let scale = (k + L::splat(SHIFTER))
+        .bits_sub(L::splat(SHIFTER))
+        .bits_add(1023)
+        .bits_shl(52);
+    let zero = x.eq(L::splat(0.0)) & !x.bit_set(63);
+    let r = L::select(zero, L::splat(0.0), p * scale);
+    // Beyond the kernel: the library, per lane, on every path.
+    let y_ok = y > 0.0 && y <= POW_Y_MAX;
+    let inside = (x.ge(L::splat(f64::MIN_POSITIVE))
+        & x.le(L::splat(f64::MAX))
+        & th.abs().le(L::splat(POW_LOG_LIMIT)))
+        | zero;
+    let bad = if y_ok { !inside } else { inside | !inside };
+    if bad.any() {
+        return fallback(bad, x, r, |v| v.powf(y));
+    }
+    r
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pow_avx2(x: &[f64], y: f64, out: &mut [f64]) {
+    map_slice::<super::F64x4, 1>(x, &mut [out], 1.0, |v| [pow_positive(v, y)]);
+}
+
+/// `out[i] = x[i]^y` by [`pow_positive`] on `path` (over the shorter length). An error if the
+/// CPU cannot run `path`.
+pub fn pow_slice(path: Path, x: &[f64], y: f64, out: &mut [f64]) -> Result<()> {
+    match path {
+        Path::Scalar => {
+            map_slice::<f64, 1>(x, &mut [out], 1.0, |v| [pow_positive(v, y)]);
+            Ok(())
+        }
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2 if path.available() => {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { pow_avx2(x, y, out) };
+            Ok(())
+        }
+        _ => Err(Error::parameter("path", "this CPU has no AVX2")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::testing::{assert_paths_agree, pow_inputs, ulp};
+
+    const YS: [f64; 8] = [5.0 / 7.0, 0.5, 0.9, 1.0, 2.0, 3.7, 4.0, 1e-3];
+
+    /// The AVX2 kernel equals the scalar twin bit for bit on >= 10^6 inputs per `y` class
+    /// (the surface's exponents, integers, the ends of the range, and `y` outside it).
+    #[test]
+    fn avx2_equals_scalar_twin() {
+        let x = pow_inputs(1_000_000);
+        assert!(x.len() >= 1_000_000);
+        for y in YS.into_iter().chain([4.5, 0.0, -1.0, f64::NAN]) {
+            assert_paths_agree::<1>(&format!("pow y = {y}"), &x, |p, x, a, _| {
+                pow_slice(p, x, y, a)
+            });
+        }
+    }
+
+    /// Exact cases (no library involved): `0^y = 0`, `1^y = 1`, `4^0.5 = 2`, `2^k` of
+    /// integer powers, `x^1 = x` on a grid.
+    #[test]
+    fn exact_values() {
+        for y in YS {
+            assert_eq!(pow_positive(0.0f64, y).to_bits(), 0);
+            assert_eq!(pow_positive(1.0f64, y), 1.0);
+        }
+        assert_eq!(pow_positive(4.0f64, 0.5), 2.0);
+        assert_eq!(pow_positive(2.0f64.powi(-600), 0.5), 2.0f64.powi(-300));
+        assert_eq!(pow_positive(2.0f64.powi(100), 3.0), 2.0f64.powi(300));
+        assert_eq!(pow_positive(9.0f64, 1.5), 27.0);
+        // -0 and negative x take powf; powf(-0, 1) = -0.
+        assert_eq!(pow_positive(-0.0f64, 1.0).to_bits(), (-0.0f64).to_bits());
+        assert!(pow_positive(-2.0f64, 0.5).is_nan());
+        assert!(pow_positive(f64::NAN, 0.5).is_nan());
+        assert_eq!(pow_positive(f64::INFINITY, 0.5), f64::INFINITY);
+    }
+
+    /// Near the platform's libm at 2 ulps on the whole input set (the 1-ulp claim is measured
+    /// against mpmath in tests/test_lane_math.py).
+    #[test]
+    fn near_libm() {
+        let x = pow_inputs(200_000);
+        for y in YS {
+            for &v in &x {
+                let (a, b) = (pow_positive(v, y), v.powf(y));
+                if b.is_nan() || b == 0.0 || b.is_infinite() {
+                    assert!(
+                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                        "{v:e}^{y}"
+                    );
+                    continue;
+                }
+                assert!((a - b).abs() <= 2.0 * ulp(b), "{v:e}^{y}: {a:e} vs {b:e}");
+            }
+        }
+    }
+}
