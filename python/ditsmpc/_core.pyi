@@ -20,6 +20,7 @@ __all__ = [
     "_check_real",
     "_check_string",
     "_constrained_qp",
+    "_lane_math",
     "_plant_from_json",
     "Arm2",
     "Controller",
