@@ -171,6 +171,10 @@ impl Lane for F64x4 {
         F64x4::from_int(unsafe { _mm256_sub_epi64(self.int(), o.int()) })
     }
     #[inline(always)]
+    fn bits_xor(self, o: Self) -> Self {
+        F64x4(unsafe { _mm256_xor_pd(self.0, o.0) })
+    }
+    #[inline(always)]
     fn bits_shr(self, n: u32) -> Self {
         F64x4::from_int(unsafe {
             _mm256_srl_epi64(self.int(), _mm_cvtsi64_si128(i64::from(n & 63)))

@@ -123,6 +123,8 @@ pub trait Lane:
     fn bits_add(self, m: u64) -> Self;
     /// Wrapping 64-bit integer subtraction of the patterns of `o` from those of `self`.
     fn bits_sub(self, o: Self) -> Self;
+    /// Bitwise `xor` of the 64-bit patterns of `self` and `o`.
+    fn bits_xor(self, o: Self) -> Self;
     /// Logical right shift of the patterns by `n < 64`.
     fn bits_shr(self, n: u32) -> Self;
     /// Left shift of the patterns by `n < 64`.

@@ -7,7 +7,7 @@
 //!    pattern: exponent field and mantissa, one select to halve `m`). With `f = m - 1`
 //!    (exact), `s = f / (2 + f)` is carried as `sh + sl` (the division's remainder by
 //!    Dekker's product), and `ln m = 2 atanh s = 2s + 2 s^3 T(s^2)`, `T` the series
-//!    `sum 1/(2j + 3) s^(2j)`, `j = 0..11` (`|s| <= 0.1716`: the first dropped term is
+//!    `sum 1/(2j + 3) s^(2j)`, `j = 0..11` (Horner's scheme, as every polynomial here) (`|s| <= 0.1716`: the first dropped term is
 //!    `2^-70` relative). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
 //!    exact), summed error-free into `lh + ll`.
 //! 2. **`t = y ln x`** in double-double (Dekker's product, no FMA).

@@ -44,13 +44,12 @@ impl Lane for f64 {
     fn eq(self, o: Self) -> bool {
         self == o
     }
+    /// By the bit patterns, not a branch: a kernel's selects depend on the data (the
+    /// quadrant), and a mispredicted branch costs more than the three integer operations.
     #[inline(always)]
     fn select(m: bool, a: Self, b: Self) -> Self {
-        if m {
-            a
-        } else {
-            b
-        }
+        let mask = (m as u64).wrapping_neg();
+        f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
     }
     #[inline(always)]
     fn round(self) -> Self {
@@ -71,6 +70,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn bits_sub(self, o: Self) -> Self {
         f64::from_bits(self.to_bits().wrapping_sub(o.to_bits()))
+    }
+    #[inline(always)]
+    fn bits_xor(self, o: Self) -> Self {
+        f64::from_bits(self.to_bits() ^ o.to_bits())
     }
     #[inline(always)]
     fn bits_shr(self, n: u32) -> Self {

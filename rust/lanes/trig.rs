@@ -16,15 +16,16 @@
 //! 3. **Polynomials: Taylor**, the coefficients `(-1)^n / m!` rounded to the nearest double
 //!    (derivation: the Taylor series of sin and cos at 0; the values are `1/m!` computed with
 //!    mpmath at 200 bits and rounded). `sin r = r + r^3 S(r^2)` with `S` through `r^17`,
-//!    `cos r = 1 - r^2/2 + r^4 C(r^2)` with `C` through `r^18`; at `|r| = pi/4` the first
+//!    `cos r = 1 - r^2/2 + r^4 C(r^2)` with `C` through `r^18`, both by Horner's scheme; at `|r| = pi/4` the first
 //!    dropped terms are `1.2e-19` and `4.6e-21` relative to the value (below `2^-62`). Taylor,
 //!    not minimax: one more term than a minimax fit on `[-pi/4, pi/4]` would need, but the
 //!    coefficients need no fitting program to check. `r^2` is carried exactly (Dekker's
 //!    product, no FMA), so `1 - r^2/2` is formed with its rounding error recovered (the
 //!    fdlibm `w` trick); `rl` enters through `sin(rh + rl) = sin rh + rl cos rh` and
 //!    `cos(rh + rl) = cos rh - rl sin rh` to first order.
-//! 4. **Quadrant by selects**: `(sin, cos)` of `x` is `(s, c)`, `(c, -s)`, `(-s, -c)`,
-//!    `(-c, s)` for `k mod 4 = 0, 1, 2, 3`.
+//! 4. **Quadrant by selects and sign bits**: `(sin, cos)` of `x` is `(s, c)`, `(c, -s)`,
+//!    `(-s, -c)`, `(-c, s)` for `k mod 4 = 0, 1, 2, 3` (a select swaps, the signs are bit 1
+//!    of `k` and of `k + 1` moved into the sign bit).
 //! 5. **Beyond the kernel** (`|x| > LIMIT`, infinite, NaN) a lane is recomputed by
 //!    `f64::sin_cos` (the platform's libm) on every path, so the bits still agree.
 //!
@@ -45,6 +46,8 @@ const P1: f64 = 1.5707963267923333;
 const P2: f64 = 2.5633441515839558e-12;
 const P3: f64 = 1.0562999066944068e-23;
 const P4: f64 = 4.3359050650618903e-35;
+/// The sign bit.
+const SIGN: u64 = 1 << 63;
 /// Veltkamp's splitter `2^27 + 1`.
 const SPLIT: f64 = 134217729.0;
 
@@ -131,12 +134,14 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     let w = one - hz;
     let cos_tail = (((one - w) - hz) - half * zl) + ((z * z) * horner(z, &C) - rh * rl);
     let c = w + cos_tail;
-    // Quadrant.
+    // Quadrant n = k mod 4 (the low bits of q): swap when n is odd; the sign of sin is bit 1
+    // of n, that of cos bit 1 of n + 1, moved to the sign bit.
     let odd = q.bit_set(0);
     let (sa, ca) = (L::select(odd, c, s), L::select(odd, s, c));
+    let sin = sa.bits_xor(q.bits_shl(62).bits_and(SIGN));
+    let cos = ca.bits_xor(q.bits_add(1).bits_shl(62).bits_and(SIGN));
     // sin(+-0) = +-0 (the reduction gives +0 for -0).
-    let sin = L::select(x.eq(L::splat(0.0)), x, L::select(q.bit_set(1), -sa, sa));
-    let cos = L::select(q.bit_set(0) ^ q.bit_set(1), -ca, ca);
+    let sin = L::select(x.eq(L::splat(0.0)), x, sin);
     // Beyond the kernel: the library, per lane, on every path.
     let bad = !x.abs().le(L::splat(SIN_COS_LIMIT));
     if bad.any() {
