@@ -29,8 +29,11 @@
 //! 5. **Beyond the kernel** (`|x| > LIMIT`, infinite, NaN) a lane is recomputed by
 //!    `f64::sin_cos` (the platform's libm) on every path, so the bits still agree.
 //!
-//! `sin(+-0) = +-0`, `cos(+-0) = 1`, a subnormal `x` gives `sin x = x`. The measured error
-//! (mpmath at 40 digits, `tests/test_lane_math.py`) is in the report of issue 18's kernel.
+//! `sin(+-0) = +-0`, `cos(+-0) = 1`, a subnormal `x` gives `sin x = x`. Measured error
+//! against mpmath at 40 digits (`pytest tests/test_lane_math.py -s`, 20,004 samples: dense
+//! over `|x| <= 10`, log-spread to the limit, doubles next to multiples of `pi/2`): at most
+//! 0.660 ulp (sin) and 0.659 ulp (cos), the same on both paths; the worst cases are
+//! `|r|` near `pi/4`, where the rounding of `rh * z` in the `r^3` term shows.
 
 use super::{fallback, map_slice, Lane, LaneMask, Path};
 use crate::error::{Error, Result};
