@@ -12,7 +12,10 @@
 //!    subtractions are error-free (`two_sum`), and the last product errs by `2^-144` at most.
 //!    The reduced argument is the pair `r = rh + rl`, with an absolute error below `2^-126`,
 //!    far below an ulp of `r` even at the closest approach of a double to a multiple of
-//!    `pi/2` (about `2^-60` relative).
+//!    `pi/2` (about `2^-61` in absolute value over all doubles, from the literature on
+//!    worst cases of argument reduction, Muller's *Elementary Functions*; not recomputed
+//!    here for this range). Three parts of 36 bits alone would leave `2^-108`: a few ulps
+//!    of so small an `r`, hence the fourth.
 //! 3. **Polynomials: Taylor**, the coefficients `(-1)^n / m!` rounded to the nearest double
 //!    (derivation: the Taylor series of sin and cos at 0; the values are `1/m!` computed with
 //!    mpmath at 200 bits and rounded). `sin r = r + r^3 S(r^2)` with `S` through `r^17`,
