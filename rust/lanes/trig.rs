@@ -12,7 +12,7 @@
 //!    subtractions are error-free (`two_sum`), and the last product errs by `2^-144` at most.
 //!    The reduced argument is the pair `r = rh + rl`; the only roundings left are those of
 //!    the small tail `e1 + e2 - k P4` (`|k P4| < 2^-97`) and the truncation of `pi/2`
-//!    (`2^-151` times `k`), a relative error of `r` below `2^-88` even at the closest
+//!    (`2^-168 k`, below `2^-151`), a relative error of `r` below `2^-88` even at the closest
 //!    approach of a double to a multiple of `pi/2` (about `2^-61` in absolute value over all doubles, from the literature on
 //!    worst cases of argument reduction, Muller's *Elementary Functions*; not recomputed
 //!    here for this range). Three parts of 36 bits alone would leave `2^-108`: a few ulps
