@@ -37,6 +37,7 @@
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
+mod dispatch;
 pub mod pow;
 mod scalar;
 pub mod trig;
@@ -45,6 +46,7 @@ use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx2::F64x4;
+pub use dispatch::{run_on, LaneTask};
 
 /// The lane mask of a [`Lane`] type: one boolean per lane (`bool` for the scalar twin; for
 /// AVX2, a lane is true when the sign bit of its 64-bit pattern is set, as `blendv` and
