@@ -126,6 +126,7 @@ nav:
       - Flexible joints, DITSMC and ADITSMC: compliance_ditsmc_aditsmc_table.md
       - The study store: STORE.md
       - Embedding (C, C++): EMBEDDING.md
+      - Seeds in SIMD lanes (design, status): SIMD.md
       - Benchmarks: BENCHMARKS.md
       - Architecture: ARCHITECTURE.md
       - Changelog: CHANGELOG.md

@@ -59,7 +59,12 @@ fn rk4<L: Lane>(a: &Arm2, s: &LaneState<L>, tau: &[L; 2], h: f64) -> LaneState<L
     };
     let add = |x: &LaneState<L>, k: &LaneState<L>, c: f64| {
         let c = L::splat(c);
-        [x[0] + k[0] * c, x[1] + k[1] * c, x[2] + k[2] * c, x[3] + k[3] * c]
+        [
+            x[0] + k[0] * c,
+            x[1] + k[1] * c,
+            x[2] + k[2] * c,
+            x[3] + k[3] * c,
+        ]
     };
     let k1 = f(s);
     let k2 = f(&add(s, &k1, 0.5 * h));
@@ -141,9 +146,14 @@ fn check() {
     let (_, lib) = library(500, 1);
     for path in [Path::Scalar, Path::Avx2] {
         let (_, lanes) = run_on(path, Run { per_lane: 500 });
-        let err = (0..4).map(|j| (lanes[0][j] - lib[j]).abs()).fold(0.0, f64::max);
+        let err = (0..4)
+            .map(|j| (lanes[0][j] - lib[j]).abs())
+            .fold(0.0, f64::max);
         let scale = lib.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        assert!(err <= 1e-12 * scale, "{path:?}: {err:e} off the library's arm");
+        assert!(
+            err <= 1e-12 * scale,
+            "{path:?}: {err:e} off the library's arm"
+        );
     }
 }
 
@@ -155,16 +165,31 @@ fn main() {
     let per = |t: f64| t / steps as f64 * 1e9;
     let ns = |t: f64| t * 1e9;
     check();
-    println!("uptime: {}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    println!(
+        "uptime: {}",
+        std::fs::read_to_string("/proc/loadavg")
+            .unwrap_or_default()
+            .trim()
+    );
     for pass in 1..=3 {
         let lib = per(library(steps, 4).0);
-        let (scalar, _) = run_on(Path::Scalar, Run { per_lane: steps / 4 });
+        let (scalar, _) = run_on(
+            Path::Scalar,
+            Run {
+                per_lane: steps / 4,
+            },
+        );
         let mut line = format!(
             "pass {pass}: library Plant::step {lib:.1} ns, scalar twin {:.1} ns",
             ns(scalar)
         );
         if Path::Avx2.available() {
-            let (avx, _) = run_on(Path::Avx2, Run { per_lane: steps / 4 });
+            let (avx, _) = run_on(
+                Path::Avx2,
+                Run {
+                    per_lane: steps / 4,
+                },
+            );
             line += &format!(
                 ", AVX2 4 lanes {:.1} ns per seed-step (library / AVX2 = {:.2})",
                 ns(avx),

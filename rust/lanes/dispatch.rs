@@ -65,12 +65,18 @@ mod tests {
         let scalar = run_on(Path::Scalar, Sines(x.clone()));
         for path in [Path::Avx2, Path::best()] {
             let other = run_on(path, Sines(x.clone()));
-            assert!(scalar.iter().zip(&other).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(scalar
+                .iter()
+                .zip(&other)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
             assert_eq!(other.len(), x.len());
         }
         // Independent check of the values themselves (the kernel is within an ulp of libm).
         for (xi, v) in x.iter().zip(&scalar) {
-            assert!((v - (xi.sin() + xi.cos())).abs() <= 4.0 * f64::EPSILON, "{xi}");
+            assert!(
+                (v - (xi.sin() + xi.cos())).abs() <= 4.0 * f64::EPSILON,
+                "{xi}"
+            );
         }
     }
 }

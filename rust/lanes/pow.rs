@@ -30,6 +30,7 @@
 use super::trig::{fast_two_sum, horner, two_prod, two_sum};
 use super::{fallback, map_slice, Lane, LaneMask, Path};
 use crate::error::{Error, Result};
+use crate::linear::binary::MANTISSA;
 
 /// The largest `|y ln x|` of the vector kernel.
 pub const POW_LOG_LIMIT: f64 = 700.0;
@@ -43,7 +44,6 @@ const SQRT2: f64 = std::f64::consts::SQRT_2;
 const SHIFTER: f64 = 6755399441055744.0;
 /// `2^52` plus the exponent bias: `from_bits(E | bits(2^52)) - BIASED` is the exponent `E - 1023`.
 const TWO52: f64 = 4503599627370496.0;
-const MANTISSA: u64 = (1 << 52) - 1;
 const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
 
 /// `1 / (2j + 3)`, `j = 0..12`.
