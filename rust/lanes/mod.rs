@@ -37,6 +37,7 @@
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
+mod dd;
 mod dispatch;
 pub mod pow;
 mod scalar;

@@ -6,15 +6,16 @@
 //! 1. **Logarithm in double-double.** `x = 2^e m`, `m` in `[sqrt(1/2), sqrt(2))` (from the bit
 //!    pattern: exponent field and mantissa, one select to halve `m`). With `f = m - 1`
 //!    (exact), `s = f / (2 + f)` is carried as `sh + sl` (the division's remainder by
-//!    Dekker's product), and `ln m = 2 atanh s = 2s + 2 s^3 T(s^2)`, `T` the series
-//!    `sum 1/(2j + 3) s^(2j)`, `j = 0..11` (Horner's scheme, as every polynomial here) (`|s| <= 0.1716`: the first dropped term is
-//!    `2^-70` relative). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
+//!    Dekker's product), and `ln m = 2 atanh s = 2s + 2 s^3 T(s^2)`, `T` the minimax polynomial
+//!    of degree 6 on `|s| <= 0.1716` (`scripts/fit_lane_polynomials.py`; its absolute error
+//!    in `ln m` is `2^-61.8`), by the second-order Horner scheme (`dd::horner2`, as the other
+//!    polynomial here). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
 //!    exact), summed error-free into `lh + ll`.
 //! 2. **`t = y ln x`** in double-double (Dekker's product, no FMA).
 //! 3. **exp with table-free reduction.** `k = round(th / ln 2)`,
 //!    `r = th - k LN2_HI - k LN2_LO + tl` (the first difference error-free), `|r| <= ln2/2`;
-//!    `e^r = 1 + r + r^2 E(r)` with `E` the Taylor series through `r^14` (coefficients `1/n!`
-//!    rounded to the nearest double, from mpmath; first dropped term `1e-19`), the sum
+//!    `e^r = 1 + r + r^2 E(r)` with `E` the minimax polynomial of degree 10 (the same script;
+//!    relative error `2^-60.3`), the sum
 //!    `1 + rh` formed with its rounding error recovered; then times `2^k`, built from the
 //!    bits of `k + 1.5 * 2^52`.
 //! 4. **Range.** The kernel covers `x` normal (`2^-1022 <= x <= MAX`) with `|y ln x| <= 700`
@@ -27,7 +28,7 @@
 //! `x` log-uniform over `[1e-300, 1e300]` for each of six `y`): at most 0.618 ulp inside the
 //! kernel's range, the same on both paths.
 
-use super::trig::{fast_two_sum, horner, two_prod, two_sum};
+use super::dd::{fast_two_sum, horner2, two_prod, two_sum};
 use super::{fallback, map_slice, Lane, LaneMask, Path};
 use crate::error::{Error, Result};
 use crate::linear::binary::MANTISSA;
@@ -46,36 +47,32 @@ const SHIFTER: f64 = 6755399441055744.0;
 const TWO52: f64 = 4503599627370496.0;
 const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
 
-/// `1 / (2j + 3)`, `j = 0..12`.
-const T: [f64; 12] = [
-    0.3333333333333333,
-    0.2,
-    0.14285714285714285,
-    0.1111111111111111,
-    0.09090909090909091,
-    0.07692307692307693,
-    0.06666666666666667,
-    0.058823529411764705,
-    0.05263157894736842,
-    0.047619047619047616,
-    0.043478260869565216,
-    0.04,
+// The minimax tails (`scripts/fit_lane_polynomials.py`: Remez at 60 digits, rounded to doubles).
+/// `ln m = 2s + 2 s^3 T(s^2)` on `|s| <= 0.1716`: the tail's largest absolute error in `ln m`
+/// is `2^-61.8`.
+const T: [f64; 7] = [
+    0.3333333333333405,
+    0.199999999995081,
+    0.14285714409079672,
+    0.11111095837127274,
+    0.0909194500298755,
+    0.07653179475021508,
+    0.07433913579246365,
 ];
-/// `1 / (n + 2)!`, `n = 0..13`.
-const E: [f64; 13] = [
+/// `e^r = 1 + r + r^2 E(r)` on `|r| <= ln2/2`: the tail's largest error relative to `e^r` is
+/// `2^-60.3`.
+const E: [f64; 11] = [
     0.5,
-    0.16666666666666666,
-    0.041666666666666664,
-    0.008333333333333333,
-    0.001388888888888889,
-    0.0001984126984126984,
-    2.48015873015873e-05,
-    2.7557319223985893e-06,
-    2.755731922398589e-07,
-    2.505210838544172e-08,
-    2.08767569878681e-09,
-    1.6059043836821613e-10,
-    1.1470745597729725e-11,
+    0.16666666666666682,
+    0.041666666666666095,
+    0.008333333333317048,
+    0.0013888888889115449,
+    0.00019841269896350727,
+    2.4801586926855206e-05,
+    2.7557234895686413e-06,
+    2.755758174620045e-07,
+    2.5112024842617412e-08,
+    2.082663604547572e-09,
 ];
 
 /// `x^y` of every lane for finite `x >= 0`, `0 < y <= 4` (module doc: method, range,
@@ -96,7 +93,7 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     let (ph, pl) = two_prod(sh, dh);
     let sl = (((f - ph) - pl) - sh * dl) / dh;
     let s2 = sh * sh;
-    let tail = L::splat(2.0) * (sh * s2) * horner(s2, &T);
+    let tail = L::splat(2.0) * (sh * s2) * horner2(s2, s2 * s2, &T);
     let (mh, ml) = fast_two_sum(L::splat(2.0) * sh, tail + L::splat(2.0) * sl);
     // ln x = lh + ll.
     let (lh, le) = two_sum(e * L::splat(LN2_HI), mh);
@@ -109,9 +106,10 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     let k = (th * L::splat(INV_LN2)).round();
     let (a, ae) = two_sum(th, -(k * L::splat(LN2_HI)));
     let (rh, rl) = fast_two_sum(a, (ae + tl) - k * L::splat(LN2_LO));
+    let r2 = rh * rh;
     let w = one + rh;
     let we = (one - w) + rh;
-    let p = w + (we + (rl + ((rh * rh) * horner(rh, &E) + rh * rl)));
+    let p = w + (we + (rl + (r2 * horner2(rh, r2, &E) + rh * rl)));
     let scale = (k + L::splat(SHIFTER))
         .bits_sub(L::splat(SHIFTER))
         .bits_add(1023)

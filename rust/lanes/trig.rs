@@ -17,15 +17,16 @@
 //!    worst cases of argument reduction, Muller's *Elementary Functions*; not recomputed
 //!    here for this range). Three parts of 36 bits alone would leave `2^-108`: a few ulps
 //!    of so small an `r`, hence the fourth.
-//! 3. **Polynomials: Taylor**, the coefficients `(-1)^n / m!` rounded to the nearest double
-//!    (derivation: the Taylor series of sin and cos at 0; the values are `1/m!` computed with
-//!    mpmath at 200 bits and rounded). `sin r = r + r^3 S(r^2)` with `S` through `r^17`,
-//!    `cos r = 1 - r^2/2 + r^4 C(r^2)` with `C` through `r^18`, both by Horner's scheme; at `|r| = pi/4` the first
-//!    dropped terms are `1.2e-19` and `4.6e-21` relative to the value (below `2^-62`). Taylor,
-//!    not minimax: one more term than a minimax fit on `[-pi/4, pi/4]` would need, but the
-//!    coefficients need no fitting program to check. `r^2` is carried exactly (Dekker's
-//!    product, no FMA), so `1 - r^2/2` is formed with its rounding error recovered (the
-//!    fdlibm `w` trick); `rl` enters through `sin(rh + rl) = sin rh + rl cos rh` and
+//! 3. **Polynomials: minimax** on `z = rh^2` over `|r| <= pi/4`, fitted by
+//!    `scripts/fit_lane_trig.py` (Remez's exchange in mpmath at 60 digits, each coefficient
+//!    rounded to a double and the higher ones refitted): `sin r = r + r z S(z)` and
+//!    `cos r = 1 - z/2 + z^2 C(z)`, `S` and `C` of degree 5, evaluated by the second-order Horner
+//!    scheme (`dd::horner2`: half the latency of Horner's; the tails are below `r/12` and `1/24`, so their own
+//!    roundings stay far below the result's ulp). The tails' approximation errors relative to
+//!    the functions are `2^-57.9` (sin) and `2^-63.9` (cos). `z` is rounded once, not carried
+//!    exactly (no Dekker product: the fdlibm budget, at most 0.31 ulp of `cos` at
+//!    `|r| = pi/4`); `1 - z/2` is formed with its rounding error recovered (the fdlibm `w`
+//!    trick); `rl` enters through `sin(rh + rl) = sin rh + rl cos rh` and
 //!    `cos(rh + rl) = cos rh - rl sin rh` to first order.
 //! 4. **Quadrant by selects and sign bits**: `(sin, cos)` of `x` is `(s, c)`, `(c, -s)`,
 //!    `(-s, -c)`, `(-c, s)` for `k mod 4 = 0, 1, 2, 3` (a select swaps, the signs are bit 1
@@ -36,9 +37,10 @@
 //! `sin(+-0) = +-0`, `cos(+-0) = 1`, a subnormal `x` gives `sin x = x`. Measured error
 //! against mpmath at 40 digits (`pytest tests/test_lane_math.py -s`, 20,004 samples: dense
 //! over `|x| <= 10`, log-spread to the limit, doubles next to multiples of `pi/2`): at most
-//! 0.660 ulp (sin) and 0.659 ulp (cos), the same on both paths; the worst cases are
-//! `|r|` near `pi/4`, where the rounding of `rh * z` in the `r^3` term shows.
+//! 0.733 ulp (sin) and 0.706 ulp (cos), the same on both paths; the worst cases are
+//! `|r|` near `pi/4`, where the roundings of `z` and of the tails show.
 
+use super::dd::{fast_two_sum, horner2, two_sum};
 use super::{fallback, map_slice, Lane, LaneMask, Path};
 use crate::error::{Error, Result};
 
@@ -55,71 +57,27 @@ const P3: f64 = 1.0562999066944068e-23;
 const P4: f64 = 4.3359050650618903e-35;
 /// The sign bit.
 const SIGN: u64 = 1 << 63;
-/// Veltkamp's splitter `2^27 + 1`.
-const SPLIT: f64 = 134217729.0;
 
-/// `(-1)^(n+1) / (2n + 3)!`, `n = 0..8`: the Taylor coefficients of `(sin r - r) / r^3` in `r^2`.
-const S: [f64; 8] = [
-    -0.16666666666666666,
-    0.008333333333333333,
-    -0.0001984126984126984,
-    2.7557319223985893e-06,
-    -2.505210838544172e-08,
-    1.6059043836821613e-10,
-    -7.647163731819816e-13,
-    2.8114572543455206e-15,
+// The minimax tails on `z = r^2`, `|r| <= pi/4` (`scripts/fit_lane_trig.py`: Remez at 60
+// digits, rounded to doubles lowest first with a refit of the rest after each rounding).
+/// `sin r = r + r z S(z)`: the tail's largest error relative to `sin r` is `2^-57.9`.
+const S: [f64; 6] = [
+    -0.1666666666666663,
+    0.00833333333332184,
+    -0.00019841269829358528,
+    2.7557313538514276e-06,
+    -2.505073438927831e-08,
+    1.5895433291806375e-10,
 ];
-/// `(-1)^n / (2n + 4)!`, `n = 0..8`: the Taylor coefficients of `(cos r - 1 + r^2/2) / r^4`.
-const C: [f64; 8] = [
-    0.041666666666666664,
-    -0.001388888888888889,
-    2.48015873015873e-05,
-    -2.755731922398589e-07,
-    2.08767569878681e-09,
-    -1.1470745597729725e-11,
-    4.779477332387385e-14,
-    -1.5619206968586225e-16,
+/// `cos r = 1 - z/2 + z^2 C(z)`: the tail's largest error relative to `cos r` is `2^-63.9`.
+const C: [f64; 6] = [
+    0.041666666666666595,
+    -0.0013888888888873342,
+    2.480158728900208e-05,
+    -2.755731421703886e-07,
+    2.0875705396028975e-09,
+    -1.1358749239890034e-11,
 ];
-
-/// `a + b = s + e` exactly (Knuth).
-#[inline(always)]
-pub(crate) fn two_sum<L: Lane>(a: L, b: L) -> (L, L) {
-    let s = a + b;
-    let bb = s - a;
-    (s, (a - (s - bb)) + (b - bb))
-}
-
-/// `a + b = s + e` exactly when `|a| >= |b|` (Dekker).
-#[inline(always)]
-pub(crate) fn fast_two_sum<L: Lane>(a: L, b: L) -> (L, L) {
-    let s = a + b;
-    (s, b - (s - a))
-}
-
-/// `a b = p + e` exactly (Dekker's product with Veltkamp's split, no FMA) for
-/// `|a|, |b| < 2^995`.
-#[inline(always)]
-pub(crate) fn two_prod<L: Lane>(a: L, b: L) -> (L, L) {
-    let split = |v: L| {
-        let t = L::splat(SPLIT) * v;
-        let hi = t - (t - v);
-        (hi, v - hi)
-    };
-    let p = a * b;
-    let (ah, al) = split(a);
-    let (bh, bl) = split(b);
-    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
-}
-
-/// Horner's scheme, highest coefficient last.
-#[inline(always)]
-pub(crate) fn horner<L: Lane, const M: usize>(z: L, c: &[f64; M]) -> L {
-    let mut p = L::splat(c[M - 1]);
-    for k in (0..M - 1).rev() {
-        p = L::splat(c[k]) + z * p;
-    }
-    p
-}
 
 /// Sine and cosine of every lane (module doc: method, range, fallback).
 #[inline(always)]
@@ -131,16 +89,17 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     let (s1, e1) = two_sum(y1, -(k * L::splat(P2)));
     let (s2, e2) = two_sum(s1, -(k * L::splat(P3)));
     let (rh, rl) = fast_two_sum(s2, (e1 + e2) - k * L::splat(P4));
-    // Kernels on [-pi/4, pi/4].
-    let (z, zl) = two_prod(rh, rh);
+    // Kernels on [-pi/4, pi/4]: z = rh^2 rounded once (its error costs at most 0.31 ulp of
+    // the cosine at |r| = pi/4, the fdlibm budget), the tails by the second-order Horner
+    // scheme (`horner2`).
+    let z = rh * rh;
+    let z2 = z * z;
     let half = L::splat(0.5);
     let one = L::splat(1.0);
-    let sin_tail = (rh * z) * horner(z, &S) + (rh * zl * L::splat(S[0]) + rl * (one - half * z));
-    let s = rh + sin_tail;
+    let s = rh + ((rh * z) * horner2(z, z2, &S) + rl * (one - half * z));
     let hz = half * z;
     let w = one - hz;
-    let cos_tail = (((one - w) - hz) - half * zl) + ((z * z) * horner(z, &C) - rh * rl);
-    let c = w + cos_tail;
+    let c = w + (((one - w) - hz) + (z2 * horner2(z, z2, &C) - rh * rl));
     // Quadrant n = k mod 4 (the low bits of q): swap when n is odd; the sign of sin is bit 1
     // of n, that of cos bit 1 of n + 1, moved to the sign bit.
     let odd = q.bit_set(0);

@@ -1,0 +1,60 @@
+//! Error-free transformations and polynomial schemes over [`Lane`], shared by the kernels
+//! (`trig.rs`, `pow.rs`). No FMA (the bit-identity rule of module `lanes`): Dekker's product
+//! splits its factors with Veltkamp's constant.
+
+use super::Lane;
+
+/// Veltkamp's splitter `2^27 + 1`.
+const SPLIT: f64 = 134217729.0;
+
+/// `a + b = s + e` exactly (Knuth).
+#[inline(always)]
+pub(crate) fn two_sum<L: Lane>(a: L, b: L) -> (L, L) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// `a + b = s + e` exactly when `|a| >= |b|` (Dekker).
+#[inline(always)]
+pub(crate) fn fast_two_sum<L: Lane>(a: L, b: L) -> (L, L) {
+    let s = a + b;
+    (s, b - (s - a))
+}
+
+/// `a b = p + e` exactly (Dekker's product with Veltkamp's split, no FMA) for
+/// `|a|, |b| < 2^995`.
+#[inline(always)]
+pub(crate) fn two_prod<L: Lane>(a: L, b: L) -> (L, L) {
+    let split = |v: L| {
+        let t = L::splat(SPLIT) * v;
+        let hi = t - (t - v);
+        (hi, v - hi)
+    };
+    let p = a * b;
+    let (ah, al) = split(a);
+    let (bh, bl) = split(b);
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// `c[0] + c[1] z + ... + c[M-1] z^(M-1)` by Horner's scheme on `z2 = z^2` over the pairs
+/// `c[2i] + c[2i+1] z` (the second-order Horner, or Estrin's first level): half the latency of
+/// Horner's chain, for polynomials whose roundings are far below the result's ulp (the
+/// kernels' tails).
+#[inline(always)]
+pub(crate) fn horner2<L: Lane, const M: usize>(z: L, z2: L, c: &[f64; M]) -> L {
+    let pair = |i: usize| {
+        if i + 1 < M {
+            L::splat(c[i]) + L::splat(c[i + 1]) * z
+        } else {
+            L::splat(c[i])
+        }
+    };
+    let mut i = (M - 1) / 2 * 2;
+    let mut p = pair(i);
+    while i >= 2 {
+        i -= 2;
+        p = pair(i) + z2 * p;
+    }
+    p
+}
