@@ -51,25 +51,32 @@ fn acceleration<L: Lane>(a: &Arm2, s: &LaneState<L>, tau: &[L; 2]) -> [L; 2] {
     ]
 }
 
+/// `s'` of the arm (no closure: a closure is not `#[inline(always)]`, and one left out of line
+/// takes every vector operation out of the AVX2 function, which halved the lane path's speed).
+#[inline(always)]
+fn derivative<L: Lane>(a: &Arm2, x: &LaneState<L>, tau: &[L; 2]) -> LaneState<L> {
+    let q = acceleration(a, x, tau);
+    [x[2], x[3], q[0], q[1]]
+}
+
+/// `x + c k`, lane by lane.
+#[inline(always)]
+fn axpy<L: Lane>(x: &LaneState<L>, k: &LaneState<L>, c: f64) -> LaneState<L> {
+    let c = L::splat(c);
+    [
+        x[0] + k[0] * c,
+        x[1] + k[1] * c,
+        x[2] + k[2] * c,
+        x[3] + k[3] * c,
+    ]
+}
+
 #[inline(always)]
 fn rk4<L: Lane>(a: &Arm2, s: &LaneState<L>, tau: &[L; 2], h: f64) -> LaneState<L> {
-    let f = |x: &LaneState<L>| {
-        let q = acceleration(a, x, tau);
-        [x[2], x[3], q[0], q[1]]
-    };
-    let add = |x: &LaneState<L>, k: &LaneState<L>, c: f64| {
-        let c = L::splat(c);
-        [
-            x[0] + k[0] * c,
-            x[1] + k[1] * c,
-            x[2] + k[2] * c,
-            x[3] + k[3] * c,
-        ]
-    };
-    let k1 = f(s);
-    let k2 = f(&add(s, &k1, 0.5 * h));
-    let k3 = f(&add(s, &k2, 0.5 * h));
-    let k4 = f(&add(s, &k3, h));
+    let k1 = derivative(a, s, tau);
+    let k2 = derivative(a, &axpy(s, &k1, 0.5 * h), tau);
+    let k3 = derivative(a, &axpy(s, &k2, 0.5 * h), tau);
+    let k4 = derivative(a, &axpy(s, &k3, h), tau);
     let mut x = *s;
     for i in 0..4 {
         x[i] = x[i] + (k1[i] + (k2[i] + k3[i]) * L::splat(2.0) + k4[i]) * L::splat(h / 6.0);

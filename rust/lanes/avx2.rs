@@ -121,6 +121,10 @@ impl Lane for F64x4 {
         a
     }
     #[inline(always)]
+    fn sqrt(self) -> Self {
+        F64x4(unsafe { _mm256_sqrt_pd(self.0) })
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         F64x4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
     }

@@ -1,6 +1,8 @@
 //! Error-free transformations and polynomial schemes over [`Lane`], shared by the kernels
 //! (`trig.rs`, `pow.rs`). No FMA (the bit-identity rule of module `lanes`): Dekker's product
-//! splits its factors with Veltkamp's constant.
+//! splits its factors with Veltkamp's constant. No closures either: every helper is an
+//! `#[inline(always)]` function, so that all of it is compiled into the AVX2 entry (a closure
+//! outside that entry is not, and one left out of line halved the speed of a lane probe).
 
 use super::Lane;
 
@@ -26,15 +28,18 @@ pub(crate) fn fast_two_sum<L: Lane>(a: L, b: L) -> (L, L) {
 /// `|a|, |b| < 2^995`.
 #[inline(always)]
 pub(crate) fn two_prod<L: Lane>(a: L, b: L) -> (L, L) {
-    let split = |v: L| {
-        let t = L::splat(SPLIT) * v;
-        let hi = t - (t - v);
-        (hi, v - hi)
-    };
     let p = a * b;
     let (ah, al) = split(a);
     let (bh, bl) = split(b);
     (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// Veltkamp's split: `v = hi + lo` with `hi` of 26 significant bits.
+#[inline(always)]
+fn split<L: Lane>(v: L) -> (L, L) {
+    let t = L::splat(SPLIT) * v;
+    let hi = t - (t - v);
+    (hi, v - hi)
 }
 
 /// `c[0] + c[1] z + ... + c[M-1] z^(M-1)` by Horner's scheme on `z2 = z^2` over the pairs
@@ -43,18 +48,21 @@ pub(crate) fn two_prod<L: Lane>(a: L, b: L) -> (L, L) {
 /// kernels' tails).
 #[inline(always)]
 pub(crate) fn horner2<L: Lane, const M: usize>(z: L, z2: L, c: &[f64; M]) -> L {
-    let pair = |i: usize| {
-        if i + 1 < M {
-            L::splat(c[i]) + L::splat(c[i + 1]) * z
-        } else {
-            L::splat(c[i])
-        }
-    };
     let mut i = (M - 1) / 2 * 2;
-    let mut p = pair(i);
+    let mut p = pair(z, c, i);
     while i >= 2 {
         i -= 2;
-        p = pair(i) + z2 * p;
+        p = pair(z, c, i) + z2 * p;
     }
     p
+}
+
+/// `c[i] + c[i+1] z` (`c[i]` alone for the last of an odd count).
+#[inline(always)]
+fn pair<L: Lane, const M: usize>(z: L, c: &[f64; M], i: usize) -> L {
+    if i + 1 < M {
+        L::splat(c[i]) + L::splat(c[i + 1]) * z
+    } else {
+        L::splat(c[i])
+    }
 }

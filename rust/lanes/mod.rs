@@ -10,8 +10,8 @@
 //! to the bit and is computed identically by the scalar (SSE2 `*sd`) and the packed
 //! (AVX `*pd`) instruction:
 //!
-//! - `+ - * /` (correctly rounded, round-to-nearest-even, no flush to zero: the process keeps
-//!   the default MXCSR), negation and `abs` (sign bit only), comparisons (ordered, quiet:
+//! - `+ - * /` and `sqrt` (correctly rounded, round-to-nearest-even, no flush to zero: the
+//!   process keeps the default MXCSR), negation and `abs` (sign bit only), comparisons (ordered, quiet:
 //!   false on NaN, like Rust's `<`), `select`, `round` (to nearest, ties to even: `roundpd`
 //!   with `_MM_FROUND_TO_NEAREST_INT` and `f64::round_ties_even`), and the bit operations
 //!   on the 64-bit patterns ([`Lane::bits_and`] and its siblings).
@@ -134,7 +134,41 @@ pub trait Lane:
     fn bits_shl(self, n: u32) -> Self;
     /// The lanes whose pattern has bit `n < 64` set.
     fn bit_set(self, n: u32) -> Self::Mask;
+    /// `sqrt(x)`, correctly rounded (IEEE 754: `sqrtsd` and `vsqrtpd` give the same bits).
+    fn sqrt(self) -> Self;
+
+    /// `|self|` with the sign bit of `sign` (`f64::copysign`).
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        self.abs().bits_xor(sign.bits_and(SIGN_BIT))
+    }
+    /// The NaN lanes.
+    #[inline(always)]
+    fn is_nan(self) -> Self::Mask {
+        !self.eq(self)
+    }
+    /// The finite lanes (neither infinite nor NaN).
+    #[inline(always)]
+    fn is_finite(self) -> Self::Mask {
+        self.abs().le(Self::splat(f64::MAX))
+    }
+    /// The smaller lane by IEEE 754-2008 `minNum`, `f64::min`'s rule: a NaN operand gives the
+    /// other one. The packed `vminpd` alone does not (it returns its second operand when
+    /// either is NaN), and whether a NaN torque survives a clamp decides whether a run
+    /// diverges, so the lanes must follow the scalar rule. Of `-0` and `+0`, `self`.
+    #[inline(always)]
+    fn min_num(self, o: Self) -> Self {
+        Self::select(o.lt(self) | self.is_nan(), o, self)
+    }
+    /// The larger lane by `maxNum` (`f64::max`'s rule; see [`Lane::min_num`]).
+    #[inline(always)]
+    fn max_num(self, o: Self) -> Self {
+        Self::select(o.gt(self) | self.is_nan(), o, self)
+    }
 }
+
+/// The sign bit of an `f64` pattern.
+pub(crate) const SIGN_BIT: u64 = 1 << 63;
 
 /// Which implementation of the lane kernels runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -220,3 +254,83 @@ pub(crate) fn map_slice<L: Lane, const M: usize>(
 
 #[cfg(test)]
 pub(crate) mod testing;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `sqrt`, `copysign`, `min_num`, `max_num`, `is_nan`, `is_finite` of every pair of
+    /// inputs, as bit patterns (masks as 0/1), on the lane type of the path.
+    struct Ops<'a>(&'a [f64], &'a [f64]);
+
+    impl LaneTask for Ops<'_> {
+        type Output = Vec<[u64; 6]>;
+        #[inline(always)]
+        fn run<L: Lane>(self) -> Self::Output {
+            let mut out = Vec::with_capacity(self.0.len());
+            for (a, b) in self.0.chunks(L::LANES).zip(self.1.chunks(L::LANES)) {
+                let (Some(x), Some(y)) = (L::from_slice(a), L::from_slice(b)) else {
+                    break;
+                };
+                let r = [x.sqrt(), x.copysign(y), x.min_num(y), x.max_num(y)].map(|v| v.to_array());
+                let (nan, fin) = (x.is_nan().bitmask(), x.is_finite().bitmask());
+                for i in 0..L::LANES {
+                    out.push([
+                        r[0].as_ref()[i].to_bits(),
+                        r[1].as_ref()[i].to_bits(),
+                        r[2].as_ref()[i].to_bits(),
+                        r[3].as_ref()[i].to_bits(),
+                        u64::from(nan >> i & 1),
+                        u64::from(fin >> i & 1),
+                    ]);
+                }
+            }
+            out
+        }
+    }
+
+    /// Every pair of specials (zeros, subnormals, MAX, inf, NaN with payloads, powers of two)
+    /// and random patterns: the AVX2 path gives the scalar twin's bits, and the scalar twin
+    /// gives the standard library's (`f64::min`/`max` except for a pair of zeros of opposite
+    /// sign, where IEEE lets either be returned and the lanes return `self`).
+    #[test]
+    fn the_derived_operations_follow_f64_on_every_path() {
+        let sp = testing::specials();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for &x in &sp {
+            for &y in &sp {
+                a.push(x);
+                b.push(y);
+            }
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..100_000 {
+            for v in [&mut a, &mut b] {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                v.push(f64::from_bits(state));
+            }
+        }
+        let n = a.len() / 4 * 4;
+        let scalar = run_on(Path::Scalar, Ops(&a[..n], &b[..n]));
+        assert_eq!(scalar.len(), n);
+        if Path::Avx2.available() {
+            assert!(run_on(Path::Avx2, Ops(&a[..n], &b[..n])) == scalar);
+        }
+        for ((&x, &y), r) in a.iter().zip(&b).zip(&scalar) {
+            let same = |got: u64, want: f64| {
+                got == want.to_bits() || (want.is_nan() && f64::from_bits(got).is_nan())
+            };
+            assert!(same(r[0], x.sqrt()), "sqrt {x:e}");
+            assert_eq!(r[1], x.copysign(y).to_bits(), "copysign {x:e} {y:e}");
+            let zeros = x == 0.0 && y == 0.0;
+            assert!(zeros || same(r[2], x.min(y)), "min {x:e} {y:e}");
+            assert!(zeros || same(r[3], x.max(y)), "max {x:e} {y:e}");
+            if zeros {
+                assert_eq!((r[2], r[3]), (x.to_bits(), x.to_bits()));
+            }
+            assert_eq!((r[4] == 1, r[5] == 1), (x.is_nan(), x.is_finite()), "{x:e}");
+        }
+    }
+}

@@ -41,7 +41,7 @@
 //! `|r|` near `pi/4`, where the roundings of `z` and of the tails show.
 
 use super::dd::{fast_two_sum, horner2, two_sum};
-use super::{fallback, map_slice, Lane, LaneMask, Path};
+use super::{fallback, map_slice, Lane, LaneMask, Path, SIGN_BIT};
 use crate::error::{Error, Result};
 
 /// The largest `|x|` of the vector kernel; beyond it a lane takes `f64::sin_cos`.
@@ -55,8 +55,6 @@ const P1: f64 = 1.5707963267923333;
 const P2: f64 = 2.5633441515839558e-12;
 const P3: f64 = 1.0562999066944068e-23;
 const P4: f64 = 4.3359050650618903e-35;
-/// The sign bit.
-const SIGN: u64 = 1 << 63;
 
 // The minimax tails on `z = r^2`, `|r| <= pi/4` (`scripts/fit_lane_trig.py`: Remez at 60
 // digits, rounded to doubles lowest first with a refit of the rest after each rounding).
@@ -104,8 +102,8 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     // of n, that of cos bit 1 of n + 1, moved to the sign bit.
     let odd = q.bit_set(0);
     let (sa, ca) = (L::select(odd, c, s), L::select(odd, s, c));
-    let sin = sa.bits_xor(q.bits_shl(62).bits_and(SIGN));
-    let cos = ca.bits_xor(q.bits_add(1).bits_shl(62).bits_and(SIGN));
+    let sin = sa.bits_xor(q.bits_shl(62).bits_and(SIGN_BIT));
+    let cos = ca.bits_xor(q.bits_add(1).bits_shl(62).bits_and(SIGN_BIT));
     // sin(+-0) = +-0 (the reduction gives +0 for -0).
     let sin = L::select(x.eq(L::splat(0.0)), x, sin);
     // Beyond the kernel: the library, per lane, on every path.
