@@ -1,11 +1,11 @@
 //! The lane math kernels (rust/lanes/), criterion medians per call of 1024 elements (divide
-//! by 1024 for ns per element; for AVX2 that is per lane):
+//! by 1024 for ns per element; for a vector path that is per lane):
 //!
-//! - `sin_cos/{scalar_twin, avx2, glibc}`: `lanes::trig::sin_cos_slice` on each path, and
-//!   `f64::sin_cos` (the platform's libm) in a loop, on the same 1024 inputs (`|x| <= 10`,
-//!   the closed loop's range; a fixed pseudo-random spread);
-//! - `pow/{scalar_twin, avx2, glibc}`: `lanes::pow::pow_slice` with `y = 5/7` (the stable
-//!   preset's `alpha`) and `f64::powf`, on 1024 `x` log-spread over `[1e-6, 1e3]`.
+//! - `sin_cos/{scalar_twin, avx2, avx512, glibc}`: `lanes::trig::sin_cos_slice` on each path
+//!   the CPU has, and `f64::sin_cos` (the platform's libm) in a loop, on the same 1024 inputs
+//!   (`|x| <= 10`, the closed loop's range; a fixed pseudo-random spread);
+//! - `pow/{scalar_twin, avx2, avx512, glibc}`: `lanes::pow::pow_slice` with `y = 5/7` (the
+//!   stable preset's `alpha`) and `f64::powf`, on 1024 `x` log-spread over `[1e-6, 1e3]`.
 //!
 //! Run: `cargo bench --bench lanes`; medians: `python benches/criterion_medians.py`.
 
@@ -33,10 +33,12 @@ fn inputs(lo: f64, hi: f64, log: bool) -> Vec<f64> {
 
 fn bench(c: &mut Criterion) {
     let mut paths = vec![("scalar_twin", Path::Scalar)];
-    if Path::Avx2.available() {
-        paths.push(("avx2", Path::Avx2));
-    } else {
-        eprintln!("note: no AVX2 on this CPU, its rows are missing");
+    for path in [Path::Avx2, Path::Avx512] {
+        if path.available() {
+            paths.push((path.name(), path));
+        } else {
+            eprintln!("note: no {} on this CPU, its rows are missing", path.name());
+        }
     }
 
     let x = inputs(-10.0, 10.0, false);

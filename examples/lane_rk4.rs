@@ -151,7 +151,7 @@ fn library(steps: usize, lanes: usize) -> (f64, [f64; 4]) {
 /// The probe's arm against the library's: one seed, 500 steps, on both lane paths.
 fn check() {
     let (_, lib) = library(500, 1);
-    for path in [Path::Scalar, Path::Avx2] {
+    for path in Path::ALL {
         let (_, lanes) = run_on(path, Run { per_lane: 500 });
         let err = (0..4)
             .map(|j| (lanes[0][j] - lib[j]).abs())
@@ -190,17 +190,22 @@ fn main() {
             "pass {pass}: library Plant::step {lib:.1} ns, scalar twin {:.1} ns",
             ns(scalar)
         );
-        if Path::Avx2.available() {
-            let (avx, _) = run_on(
-                Path::Avx2,
+        for path in [Path::Avx2, Path::Avx512]
+            .into_iter()
+            .filter(|p| p.available())
+        {
+            let (t, _) = run_on(
+                path,
                 Run {
-                    per_lane: steps / 4,
+                    per_lane: steps / path.lanes(),
                 },
             );
             line += &format!(
-                ", AVX2 4 lanes {:.1} ns per seed-step (library / AVX2 = {:.2})",
-                ns(avx),
-                lib / ns(avx)
+                ", {} {} lanes {:.1} ns per seed-step (library / it = {:.2})",
+                path.name(),
+                path.lanes(),
+                ns(t),
+                lib / ns(t)
             );
         }
         println!("{line}");

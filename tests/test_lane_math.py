@@ -2,8 +2,8 @@
 
 Reference: mpmath at 40 significant digits (independent of the package and of any libm). The
 error of a result is ``|computed - exact| / ulp(exact)``, ``ulp(t) = 2**(floor(log2|t|) - 52)``
-(``2**-1074`` for subnormal ``t``). The kernels claim at most 1 ulp on both paths (the scalar
-twin and AVX2) and the same bits on both. Run with ``-s`` to see the measured maxima.
+(``2**-1074`` for subnormal ``t``). The kernels claim at most 1 ulp on every path (the scalar
+twin, AVX2, AVX-512) and the same bits on all. Run with ``-s`` to see the measured maxima.
 """
 
 import math
@@ -39,13 +39,14 @@ def ulp_error(computed, exact):
 
 
 def paths():
-    """The paths this CPU can run (scalar always; avx2 if present)."""
+    """The paths this CPU can run (scalar always; avx2 and avx512 if present)."""
     found = ["scalar"]
-    try:
-        _core._lane_math("sin", np.zeros(1), path="avx2")
-        found.append("avx2")
-    except ParameterError:
-        print("note: this CPU has no AVX2, only the scalar path is measured")
+    for path in ("avx2", "avx512"):
+        try:
+            _core._lane_math("sin", np.zeros(1), path=path)
+            found.append(path)
+        except ParameterError:
+            print(f"note: this CPU has no {path}, its path is not measured")
     return found
 
 

@@ -1,10 +1,13 @@
-//! Running generic lane code on the widest path the CPU offers: the entry the lane loop of
-//! issue 18 will use. A task is a generic function of its lane type ([`LaneTask::run`]);
-//! [`run_on`] instantiates it for `f64` or, inside a `#[target_feature(enable = "avx2")]`
-//! function reached only after the run-time check, for `F64x4`. A caller never names the
-//! AVX2 type, so no safe code can create one on a CPU without AVX2.
+//! Running generic lane code on a chosen path: the entry the lane loop of issue 18 will use.
+//! A task is a generic function of its lane type ([`LaneTask::run`]); [`run_on`]
+//! instantiates it for `f64` or, inside a `#[target_feature(enable = "avx2")]` (or
+//! `"avx512f"`) function reached only after the run-time check, for `F64x4` (`F64x8`). A
+//! caller never names the vector types, so no safe code can create one on a CPU without
+//! the extension. Adding a path is its `Lane` type's file, its `Path` variant and one arm
+//! here.
 
 use super::{Lane, Path};
+use crate::error::{Error, Result};
 
 /// Code generic over its lane type. `run` must be `#[inline(always)]` (and so must what it
 /// calls): only code inlined into the AVX2 entry is compiled with AVX2; a call left out of
@@ -20,6 +23,12 @@ fn run_avx2<T: LaneTask>(task: T) -> T::Output {
     task.run::<super::F64x4>()
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_avx512<T: LaneTask>(task: T) -> T::Output {
+    task.run::<super::F64x8>()
+}
+
 /// `task` on `path`; a path the CPU cannot run (`Path::available`) takes the scalar twin, so
 /// the result is the same bits either way.
 pub fn run_on<T: LaneTask>(path: Path, task: T) -> T::Output {
@@ -29,8 +38,24 @@ pub fn run_on<T: LaneTask>(path: Path, task: T) -> T::Output {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { run_avx2(task) }
         }
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx512 if path.available() => {
+            // SAFETY: the CPU has AVX-512F (checked just above).
+            unsafe { run_avx512(task) }
+        }
         _ => task.run::<f64>(),
     }
+}
+
+/// `task` on `path`, or a `ParameterError` naming `path` if the CPU cannot run it.
+pub fn try_run_on<T: LaneTask>(path: Path, task: T) -> Result<T::Output> {
+    if !path.available() {
+        return Err(Error::parameter(
+            "path",
+            format!("this CPU cannot run the {} path", path.name()),
+        ));
+    }
+    Ok(run_on(path, task))
 }
 
 #[cfg(test)]
@@ -63,7 +88,7 @@ mod tests {
     fn every_path_gives_the_scalar_bits() {
         let x: Vec<f64> = (0..1001).map(|i| (i as f64 - 500.0) * 0.37).collect();
         let scalar = run_on(Path::Scalar, Sines(x.clone()));
-        for path in [Path::Avx2, Path::best()] {
+        for path in [Path::Avx2, Path::Avx512, Path::best()] {
             let other = run_on(path, Sines(x.clone()));
             assert!(scalar
                 .iter()

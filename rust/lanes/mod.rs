@@ -37,6 +37,8 @@
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx512;
 mod dd;
 mod dispatch;
 pub mod pow;
@@ -47,7 +49,9 @@ use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx2::F64x4;
-pub use dispatch::{run_on, LaneTask};
+#[cfg(target_arch = "x86_64")]
+pub(crate) use avx512::F64x8;
+pub use dispatch::{run_on, try_run_on, LaneTask};
 
 /// The lane mask of a [`Lane`] type: one boolean per lane (`bool` for the scalar twin; for
 /// AVX2, a lane is true when the sign bit of its 64-bit pattern is set, as `blendv` and
@@ -177,16 +181,21 @@ pub enum Path {
     Scalar,
     /// Four lanes of AVX2 (x86-64 only).
     Avx2,
+    /// Eight lanes of AVX-512F (x86-64 only).
+    Avx512,
 }
 
 impl Path {
+    /// Every path, narrowest first.
+    pub const ALL: [Path; 3] = [Path::Scalar, Path::Avx2, Path::Avx512];
+
     /// The widest path this CPU can run.
     pub fn best() -> Path {
-        if Path::Avx2.available() {
-            Path::Avx2
-        } else {
-            Path::Scalar
-        }
+        Path::ALL
+            .into_iter()
+            .rev()
+            .find(|p| p.available())
+            .unwrap_or(Path::Scalar)
     }
 
     /// Whether this CPU can run the path.
@@ -195,19 +204,37 @@ impl Path {
             Path::Scalar => true,
             #[cfg(target_arch = "x86_64")]
             Path::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
-            Path::Avx2 => false,
+            Path::Avx2 | Path::Avx512 => false,
         }
     }
 
-    /// The path of a name (`"scalar"`, `"avx2"`, `"best"`).
-    pub fn from_name(name: &str) -> Option<Path> {
-        match name {
-            "scalar" => Some(Path::Scalar),
-            "avx2" => Some(Path::Avx2),
-            "best" => Some(Path::best()),
-            _ => None,
+    /// The number of lanes.
+    pub fn lanes(self) -> usize {
+        match self {
+            Path::Scalar => 1,
+            Path::Avx2 => 4,
+            Path::Avx512 => 8,
         }
+    }
+
+    /// The path's name (`"scalar"`, `"avx2"`, `"avx512"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Path::Scalar => "scalar",
+            Path::Avx2 => "avx2",
+            Path::Avx512 => "avx512",
+        }
+    }
+
+    /// The path of a name ([`Path::name`], or `"best"`).
+    pub fn from_name(name: &str) -> Option<Path> {
+        if name == "best" {
+            return Some(Path::best());
+        }
+        Path::ALL.into_iter().find(|p| p.name() == name)
     }
 }
 
@@ -229,14 +256,21 @@ pub fn fallback<L: Lane>(bad: L::Mask, x: L, out: L, f: impl Fn(f64) -> f64) -> 
     L::from_array(oa)
 }
 
-/// Apply a lane kernel to a slice on the chosen path: `out[i] = f(x[i])`. The tail shorter
-/// than `LANES` is padded with `pad` (any value inside the kernel's range) and dropped.
+/// A kernel of `M` outputs per input, for [`map_slice`] (a trait, not a closure: see
+/// `dd.rs` on closures in lane code).
+pub(crate) trait SliceKernel<const M: usize> {
+    /// The outputs of the lanes `x`.
+    fn apply<L: Lane>(&self, x: L) -> [L; M];
+}
+
+/// Apply a lane kernel to a slice: `out[j][i] = k(x[i])[j]`. The tail shorter than `LANES` is
+/// padded with `pad` (any value inside the kernel's range) and dropped.
 #[inline(always)]
 pub(crate) fn map_slice<L: Lane, const M: usize>(
     x: &[f64],
     out: &mut [&mut [f64]; M],
     pad: f64,
-    f: impl Fn(L) -> [L; M],
+    k: &impl SliceKernel<M>,
 ) {
     let n = out.iter().map(|o| o.len()).fold(x.len(), usize::min);
     let mut i = 0;
@@ -244,7 +278,7 @@ pub(crate) fn map_slice<L: Lane, const M: usize>(
         let take = L::LANES.min(n - i);
         let mut a = L::splat(pad).to_array();
         a.as_mut()[..take].copy_from_slice(&x[i..i + take]);
-        let r = f(L::from_array(a));
+        let r = k.apply(L::from_array(a));
         for (o, v) in out.iter_mut().zip(r) {
             o[i..i + take].copy_from_slice(&v.to_array().as_ref()[..take]);
         }
@@ -312,11 +346,11 @@ mod tests {
                 v.push(f64::from_bits(state));
             }
         }
-        let n = a.len() / 4 * 4;
+        let n = a.len() / 8 * 8;
         let scalar = run_on(Path::Scalar, Ops(&a[..n], &b[..n]));
         assert_eq!(scalar.len(), n);
-        if Path::Avx2.available() {
-            assert!(run_on(Path::Avx2, Ops(&a[..n], &b[..n])) == scalar);
+        for path in Path::ALL.into_iter().filter(|p| p.available()) {
+            assert!(run_on(path, Ops(&a[..n], &b[..n])) == scalar, "{path:?}");
         }
         for ((&x, &y), r) in a.iter().zip(&b).zip(&scalar) {
             let same = |got: u64, want: f64| {

@@ -29,8 +29,8 @@
 //! kernel's range, the same on both paths.
 
 use super::dd::{fast_two_sum, horner2, two_prod, two_sum};
-use super::{fallback, map_slice, Lane, LaneMask, Path};
-use crate::error::{Error, Result};
+use super::{fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel};
+use crate::error::Result;
 use crate::linear::binary::MANTISSA;
 
 /// The largest `|y ln x|` of the vector kernel.
@@ -129,28 +129,31 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     r
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn pow_avx2(x: &[f64], y: f64, out: &mut [f64]) {
-    map_slice::<super::F64x4, 1>(x, &mut [out], 1.0, |v| [pow_positive(v, y)]);
+/// `pow_positive` of one `y` as a slice kernel.
+struct Pow(f64);
+
+impl SliceKernel<1> for Pow {
+    #[inline(always)]
+    fn apply<L: Lane>(&self, x: L) -> [L; 1] {
+        [pow_positive(x, self.0)]
+    }
+}
+
+/// The slice map of `pow_positive` as a lane task.
+struct PowSlice<'a>(&'a [f64], f64, [&'a mut [f64]; 1]);
+
+impl LaneTask for PowSlice<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lane>(mut self) {
+        map_slice::<L, 1>(self.0, &mut self.2, 1.0, &Pow(self.1));
+    }
 }
 
 /// `out[i] = x[i]^y` by [`pow_positive`] on `path` (over the shorter length). An error if the
 /// CPU cannot run `path`.
 pub fn pow_slice(path: Path, x: &[f64], y: f64, out: &mut [f64]) -> Result<()> {
-    match path {
-        Path::Scalar => {
-            map_slice::<f64, 1>(x, &mut [out], 1.0, |v| [pow_positive(v, y)]);
-            Ok(())
-        }
-        #[cfg(target_arch = "x86_64")]
-        Path::Avx2 if path.available() => {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { pow_avx2(x, y, out) };
-            Ok(())
-        }
-        _ => Err(Error::parameter("path", "this CPU has no AVX2")),
-    }
+    try_run_on(path, PowSlice(x, y, [out]))
 }
 
 #[cfg(test)]
@@ -160,10 +163,10 @@ mod tests {
 
     const YS: [f64; 8] = [5.0 / 7.0, 0.5, 0.9, 1.0, 2.0, 3.7, 4.0, 1e-3];
 
-    /// The AVX2 kernel equals the scalar twin bit for bit on >= 10^6 inputs per `y` class
+    /// Every vector path equals the scalar twin bit for bit on >= 10^6 inputs per `y` class
     /// (the surface's exponents, integers, the ends of the range, and `y` outside it).
     #[test]
-    fn avx2_equals_scalar_twin() {
+    fn vector_paths_equal_scalar_twin() {
         let x = pow_inputs(1_000_000);
         assert!(x.len() >= 1_000_000);
         for y in YS.into_iter().chain([4.5, 0.0, -1.0, f64::NAN]) {

@@ -121,45 +121,53 @@ pub fn pow_inputs(n: usize) -> Vec<f64> {
     x
 }
 
-/// The slice kernel `f` gives the same bits on the AVX2 path as on the scalar twin (also on
-/// a 3-entry prefix; the full length is not a multiple of the lane count); a printed note and no check
-/// when the CPU has no AVX2.
+/// The slice kernel `f` gives the same bits on every vector path the CPU has as on the scalar
+/// twin (also on a 3-entry prefix; the full length is not a multiple of the lane counts); a
+/// printed note for each path the CPU lacks.
 pub fn assert_paths_agree<const M: usize>(
     name: &str,
     x: &[f64],
     f: impl Fn(Path, &[f64], &mut [f64], &mut [f64]) -> crate::Result<()>,
 ) {
-    if !Path::Avx2.available() {
-        eprintln!("note: {name}: this CPU has no AVX2, the AVX2 path is not tested");
-        return;
-    }
-    for len in [x.len(), 3] {
-        let x = &x[..len];
-        let run = |p| {
-            let (mut a, mut b) = (vec![7.0; len], vec![7.0; len]);
-            f(p, x, &mut a, &mut b).expect("path");
-            (a, b)
-        };
-        let (sa, sb) = run(Path::Scalar);
-        let (va, vb) = run(Path::Avx2);
-        let mut bad = 0usize;
-        for i in 0..len {
-            for (s, v) in [(sa[i], va[i]), (sb[i], vb[i])].iter().take(M) {
-                if s.to_bits() != v.to_bits() {
-                    if bad < 10 {
-                        eprintln!(
-                            "{name}: x = {:e} ({:#x}): scalar {s:e} avx2 {v:e}",
-                            x[i],
-                            x[i].to_bits()
-                        );
+    for path in Path::ALL.into_iter().filter(|p| *p != Path::Scalar) {
+        if !path.available() {
+            eprintln!(
+                "note: {name}: this CPU has no {}, its path is not tested",
+                path.name()
+            );
+            continue;
+        }
+        for len in [x.len(), 3] {
+            let x = &x[..len];
+            let run = |p| {
+                let (mut a, mut b) = (vec![7.0; len], vec![7.0; len]);
+                f(p, x, &mut a, &mut b).expect("path");
+                (a, b)
+            };
+            let (sa, sb) = run(Path::Scalar);
+            let (va, vb) = run(path);
+            let mut bad = 0usize;
+            for i in 0..len {
+                for (s, v) in [(sa[i], va[i]), (sb[i], vb[i])].iter().take(M) {
+                    if s.to_bits() != v.to_bits() {
+                        if bad < 10 {
+                            eprintln!(
+                                "{name}: x = {:e} ({:#x}): scalar {s:e} {} {v:e}",
+                                x[i],
+                                x[i].to_bits(),
+                                path.name()
+                            );
+                        }
+                        bad += 1;
                     }
-                    bad += 1;
                 }
             }
+            assert_eq!(
+                bad,
+                0,
+                "{name}: {bad} of {len} inputs differ between scalar and {}",
+                path.name()
+            );
         }
-        assert_eq!(
-            bad, 0,
-            "{name}: {bad} of {len} inputs differ between the paths"
-        );
     }
 }

@@ -41,8 +41,10 @@
 //! `|r|` near `pi/4`, where the roundings of `z` and of the tails show.
 
 use super::dd::{fast_two_sum, horner2, two_sum};
-use super::{fallback, map_slice, Lane, LaneMask, Path, SIGN_BIT};
-use crate::error::{Error, Result};
+use super::{
+    fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel, SIGN_BIT,
+};
+use crate::error::Result;
 
 /// The largest `|x|` of the vector kernel; beyond it a lane takes `f64::sin_cos`.
 pub const SIN_COS_LIMIT: f64 = 131072.0;
@@ -116,34 +118,32 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     (sin, cos)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn sin_cos_avx2(x: &[f64], s: &mut [f64], c: &mut [f64]) {
-    map_slice::<super::F64x4, 2>(x, &mut [s, c], 0.0, |v| {
-        let (a, b) = sin_cos(v);
-        [a, b]
-    });
+/// `sin_cos` as a slice kernel.
+struct SinCos;
+
+impl SliceKernel<2> for SinCos {
+    #[inline(always)]
+    fn apply<L: Lane>(&self, x: L) -> [L; 2] {
+        let (s, c) = sin_cos(x);
+        [s, c]
+    }
+}
+
+/// The slice map of `sin_cos` as a lane task.
+struct SinCosSlice<'a>(&'a [f64], [&'a mut [f64]; 2]);
+
+impl LaneTask for SinCosSlice<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<L: Lane>(mut self) {
+        map_slice::<L, 2>(self.0, &mut self.1, 0.0, &SinCos);
+    }
 }
 
 /// `s[i], c[i] = sin x[i], cos x[i]` on `path` (over the shortest of the three lengths).
 /// An error if the CPU cannot run `path`.
 pub fn sin_cos_slice(path: Path, x: &[f64], s: &mut [f64], c: &mut [f64]) -> Result<()> {
-    match path {
-        Path::Scalar => {
-            map_slice::<f64, 2>(x, &mut [s, c], 0.0, |v| {
-                let (a, b) = sin_cos(v);
-                [a, b]
-            });
-            Ok(())
-        }
-        #[cfg(target_arch = "x86_64")]
-        Path::Avx2 if path.available() => {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { sin_cos_avx2(x, s, c) };
-            Ok(())
-        }
-        _ => Err(Error::parameter("path", "this CPU has no AVX2")),
-    }
+    try_run_on(path, SinCosSlice(x, [s, c]))
 }
 
 #[cfg(test)]
@@ -151,11 +151,11 @@ mod tests {
     use super::*;
     use crate::lanes::testing::{assert_paths_agree, trig_inputs};
 
-    /// The AVX2 kernel equals the scalar twin bit for bit on >= 10^6 inputs (random over the
+    /// Every vector path equals the scalar twin bit for bit on >= 10^6 inputs (random over the
     /// range, quadrant boundaries and multiples of pi/2 with their neighbours, +-0,
     /// subnormals, huge, inf, NaN), and the tail of a slice shorter than a lane batch.
     #[test]
-    fn avx2_equals_scalar_twin() {
+    fn vector_paths_equal_scalar_twin() {
         let x = trig_inputs(1_100_000);
         assert!(x.len() >= 1_000_000);
         assert_paths_agree::<2>("sin_cos", &x, sin_cos_slice);

@@ -10,7 +10,7 @@ use crate::lanes::{pow, trig, Path};
 
 /// `function` (`"sin"`, `"cos"` or `"pow"`, the last `x^y` by `pow_positive`) of every entry of
 /// the 1-D array `x` (any real values, also non-finite) on `path` (`"scalar"`, `"avx2"`,
-/// `"best"`). `y` is required for `"pow"` and refused otherwise.
+/// `"avx512"`, `"best"`). `y` is required for `"pow"` and refused otherwise.
 #[pyfunction]
 #[pyo3(name = "_lane_math", signature = (function, x, y=None, path="scalar"))]
 pub fn lane_math<'py>(
@@ -29,7 +29,7 @@ pub fn lane_math<'py>(
     let path = Path::from_name(path).ok_or_else(|| {
         to_py(Error::parameter(
             "path",
-            "expected \"scalar\", \"avx2\" or \"best\"",
+            "expected \"scalar\", \"avx2\", \"avx512\" or \"best\"",
         ))
     })?;
     let y = y.map(|v| convert::real("y", v)).transpose()?;
