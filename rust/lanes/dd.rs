@@ -1,7 +1,7 @@
 //! Error-free transformations and polynomial schemes over [`Lane`], shared by the kernels
 //! (`trig.rs`, `pow.rs`). No FMA (the bit-identity rule of module `lanes`): Dekker's product
 //! splits its factors with Veltkamp's constant. No closures either: every helper is an
-//! `#[inline(always)]` function, so that all of it is compiled into the AVX2 entry (a closure
+//! `#[inline(always)]` function, so that all of it is compiled into the vector entries (a closure
 //! outside that entry is not, and one left out of line halved the speed of a lane probe).
 
 use super::Lane;

@@ -10,8 +10,9 @@ use super::{Lane, Path};
 use crate::error::{Error, Result};
 
 /// Code generic over its lane type. `run` must be `#[inline(always)]` (and so must what it
-/// calls): only code inlined into the AVX2 entry is compiled with AVX2; a call left out of
-/// line would take each vector operation through a function call.
+/// calls, closures included: a closure is not): only code inlined into a vector entry is
+/// compiled with its extension; a call left out of line would take each vector operation
+/// through a function call.
 pub trait LaneTask {
     type Output;
     fn run<L: Lane>(self) -> Self::Output;

@@ -26,7 +26,7 @@
 //!
 //! Measured error against mpmath at 40 digits (`pytest tests/test_lane_math.py -s`, 20,000
 //! `x` log-uniform over `[1e-300, 1e300]` for each of six `y`): at most 0.618 ulp inside the
-//! kernel's range, the same on both paths.
+//! kernel's range, the same on every path.
 
 use super::dd::{fast_two_sum, horner2, two_prod, two_sum};
 use super::{fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel};
