@@ -1,6 +1,6 @@
 //! Feasibility probe for issue 18 (docs/SIMD.md): one RK4 step (`Ts` = 0.01 s, one substep) of
-//! the paper's 2-DOF arm for four seeds at once, with the lane kernel's `sin_cos`, against the
-//! library's scalar `Plant::step` (glibc `sin`/`cos`). Prints nanoseconds per seed-step and
+//! the paper's 2-DOF arm for four (AVX2) or eight (AVX-512) seeds at once, with the lane
+//! kernel's `sin_cos`, against the library's scalar `Plant::step` (glibc `sin`/`cos`). Prints nanoseconds per seed-step and
 //! the ratios; no result of the library depends on it.
 //!
 //! The lane arm below restates `Arm2::acceleration` (rust/plant/arm2.rs) over `Lane`: a probe
@@ -148,7 +148,7 @@ fn library(steps: usize, lanes: usize) -> (f64, [f64; 4]) {
     (t0.elapsed().as_secs_f64(), last)
 }
 
-/// The probe's arm against the library's: one seed, 500 steps, on both lane paths.
+/// The probe's arm against the library's: one seed, 500 steps, on every path.
 fn check() {
     let (_, lib) = library(500, 1);
     for path in Path::ALL {

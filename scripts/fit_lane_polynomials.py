@@ -19,10 +19,16 @@ Each polynomial minimizes the largest weighted error of the tail it produces (`z
 the cosine, and as above for pow), by Remez's exchange at 60 digits. The coefficients are then
 rounded to doubles, either all at once or one at a time, lowest first, each rounding followed
 by a refit of the higher ones (so the later coefficients absorb the earlier roundings),
-whichever errs less. The degrees are the smallest whose rounded tails stay below `2^-56`
-relative (`2^-60` for `T`, whose error is multiplied by `y`). The script prints the
-constants and the largest relative error of the rounded polynomial's tail, measured on a dense
-grid in exact arithmetic: the approximation part of the kernel's error budget. The kernel's
+whichever errs less (for `E` the one-at-a-time refits do not converge: with its lower terms
+fixed, the remaining powers of `r` on an interval about 0 no longer form a Haar system, and
+the exchange has no alternation to find). The degrees were chosen by trying the neighbours
+(`fit(name, degree)`), as the smallest whose rounded tails stay below `2^-56` (`2^-60` for
+`T`, whose error is multiplied by `y`): S 5 (2^-57.9), C 4 gives 2^-53.3 so 5 (2^-63.9),
+T 5 gives 2^-54.6 so 6 (2^-61.8), E 9 gives 2^-53.6 rounded so 10 (2^-60.3). The script
+prints the constants and the largest weighted error of each rounded tail (relative to the
+function; absolute in `ln m` for `T`), measured at 60 digits on a grid of 20,000 points: the
+approximation part of the kernel's error budget. An exchange that does not converge is an
+error (the one-at-a-time rounding is then abandoned, and said so). The kernel's
 whole error (reduction, roundings) is measured against mpmath by tests/test_lane_math.py.
 """
 
@@ -32,7 +38,9 @@ import mpmath as mp
 
 mp.mp.dps = 60
 
-MARGIN = 1 + mp.mpf(2) ** -40
+#: The reduced arguments' excess over their nominal ranges (at `|x|` near `2^17`, the rounding
+#: of `x 2/pi` can push `|r|` past `pi/4` by about `2^-35` relative).
+MARGIN = 1 + mp.mpf(2) ** -30
 #: Upper end of `r`: pi/4 and a little (the reduced argument can exceed pi/4 by its rounding).
 Z_MAX = (mp.pi / 4 * MARGIN) ** 2
 #: Upper end of `s^2`: `s` at `m = sqrt(2)` (or `sqrt(1/2)`), with a margin.
@@ -119,7 +127,7 @@ def _remez(target, weight, interval, fixed, degree, iterations=40):
         groups.append(cur)
         ext = [max(g, key=lambda i: abs(vals[i])) for g in groups]
         if len(ext) < n:
-            break
+            raise RuntimeError(f"no alternation of {n} points (found {len(ext)})")
         # Keep the n largest alternating extrema (drop the smallest from the ends).
         while len(ext) > n:
             if abs(vals[ext[0]]) < abs(vals[ext[-1]]):
@@ -128,10 +136,9 @@ def _remez(target, weight, interval, fixed, degree, iterations=40):
                 ext.pop()
         new = [grid[i] for i in ext]
         if max(abs(p - q) for p, q in zip(new, pts)) < (b - a) * mp.mpf(10) ** -12:
-            pts = new
-            break
+            return coeffs
         pts = new
-    return coeffs
+    raise RuntimeError(f"no convergence in {iterations} exchanges")
 
 
 def _max_error(coeffs, target, weight, interval):
@@ -143,23 +150,27 @@ def fit(name, degree=None):
     target, weight, interval, default = FUNCTIONS[name]
     degree = default if degree is None else degree
     # Two roundings, the better kept: all coefficients at once, and one at a time, lowest
-    # first, with a refit of the higher ones after each (better for S and C, worse for E,
-    # whose refits with few free coefficients do not converge to a smaller error).
+    # first, with a refit of the higher ones after each (better for S and C; for E the refits
+    # do not converge, module doc, and the first rounding stands).
     at_once = [mp.mpf(float(c)) for c in _remez(target, weight, interval, [], degree)]
+    candidates = [at_once]
     fixed: list = []
-    while len(fixed) <= degree:
-        c = _remez(target, weight, interval, fixed, degree)
-        fixed.append(mp.mpf(float(c[len(fixed)])))
-    best = min(
-        (fixed, at_once), key=lambda cs: _max_error(cs, target, weight, interval)
-    )
+    try:
+        while len(fixed) <= degree:
+            c = _remez(target, weight, interval, fixed, degree)
+            fixed.append(mp.mpf(float(c[len(fixed)])))
+        candidates.append(fixed)
+    except RuntimeError as e:
+        print(f"// {name}: one-at-a-time rounding abandoned ({e})")
+    best = min(candidates, key=lambda cs: _max_error(cs, target, weight, interval))
     return [float(c) for c in best], _max_error(best, target, weight, interval)
 
 
 def main():
     for name in FUNCTIONS:
         coeffs, err = fit(name)
-        print(f"// {name}: largest relative error of the tail {mp.nstr(err, 3)} "
+        kind = "absolute error in ln m" if name == "T" else "relative error"
+        print(f"// {name}: largest {kind} of the tail {mp.nstr(err, 3)} "
               f"(2^{mp.nstr(mp.log(err, 2), 4)})")
         print(f"const {name}: [f64; {len(coeffs)}] = [")
         for c in coeffs:

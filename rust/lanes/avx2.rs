@@ -1,7 +1,7 @@
 //! `F64x4`: four `f64` lanes in one AVX2 register (`__m256d`), a [`Lane`].
 //!
-//! Only created inside `#[target_feature(enable = "avx2")]` functions reached after
-//! `is_x86_feature_detected!("avx2")` (see `Path`): its methods are `#[inline(always)]`, so
+//! Only created inside `#[target_feature(enable = "avx2,fma")]` functions reached after
+//! `is_x86_feature_detected!` of both (see `Path`): its methods are `#[inline(always)]`, so
 //! that they are compiled inside those functions with the AVX2 instructions; an `F64x4` on a
 //! CPU without AVX2 would execute an illegal instruction. Each method is the packed
 //! instruction of the scalar twin's operation (`scalar.rs`), with the same rounding.
@@ -19,7 +19,7 @@ pub struct F64x4(__m256d);
 #[derive(Clone, Copy, Debug)]
 pub struct M64x4(__m256d);
 
-// SAFETY (every `unsafe` block of this file): the intrinsics need AVX/AVX2, which the CPU has
+// SAFETY (every `unsafe` block of this file): the intrinsics need AVX/AVX2/FMA, which the CPU has
 // because an `F64x4` or `M64x4` exists only inside functions reached after the run-time check
 // (module doc); they take and return registers, no memory beyond the local arrays.
 
@@ -123,6 +123,10 @@ impl Lane for F64x4 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         F64x4(unsafe { _mm256_sqrt_pd(self.0) })
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        F64x4(unsafe { _mm256_fmadd_pd(self.0, b.0, c.0) })
     }
     #[inline(always)]
     fn abs(self) -> Self {

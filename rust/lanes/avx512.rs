@@ -130,6 +130,10 @@ impl Lane for F64x8 {
         F64x8(unsafe { _mm512_sqrt_pd(self.0) })
     }
     #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        F64x8(unsafe { _mm512_fmadd_pd(self.0, b.0, c.0) })
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         self.bits_and(!(1u64 << 63))
     }

@@ -1,13 +1,10 @@
 //! Error-free transformations and polynomial schemes over [`Lane`], shared by the kernels
-//! (`trig.rs`, `pow.rs`). No FMA (the bit-identity rule of module `lanes`): Dekker's product
-//! splits its factors with Veltkamp's constant. No closures either: every helper is an
-//! `#[inline(always)]` function, so that all of it is compiled into the AVX2 entry (a closure
+//! (`trig.rs`, `pow.rs`), with fused multiply-adds where written ([`Lane::mul_add`], the same
+//! bits on every path). No closures: every helper is an
+//! `#[inline(always)]` function, so that all of it is compiled into the vector entries (a closure
 //! outside that entry is not, and one left out of line halved the speed of a lane probe).
 
 use super::Lane;
-
-/// Veltkamp's splitter `2^27 + 1`.
-const SPLIT: f64 = 134217729.0;
 
 /// `a + b = s + e` exactly (Knuth).
 #[inline(always)]
@@ -24,22 +21,12 @@ pub(crate) fn fast_two_sum<L: Lane>(a: L, b: L) -> (L, L) {
     (s, b - (s - a))
 }
 
-/// `a b = p + e` exactly (Dekker's product with Veltkamp's split, no FMA) for
-/// `|a|, |b| < 2^995`.
+/// `a b = p + e` exactly (the error of the product by one fused multiply-add) for
+/// `|a b| < 2^1023` and `e` normal.
 #[inline(always)]
 pub(crate) fn two_prod<L: Lane>(a: L, b: L) -> (L, L) {
     let p = a * b;
-    let (ah, al) = split(a);
-    let (bh, bl) = split(b);
-    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
-}
-
-/// Veltkamp's split: `v = hi + lo` with `hi` of 26 significant bits.
-#[inline(always)]
-fn split<L: Lane>(v: L) -> (L, L) {
-    let t = L::splat(SPLIT) * v;
-    let hi = t - (t - v);
-    (hi, v - hi)
+    (p, a.mul_add(b, -p))
 }
 
 /// `c[0] + c[1] z + ... + c[M-1] z^(M-1)` by Horner's scheme on `z2 = z^2` over the pairs
@@ -52,7 +39,7 @@ pub(crate) fn horner2<L: Lane, const M: usize>(z: L, z2: L, c: &[f64; M]) -> L {
     let mut p = pair(z, c, i);
     while i >= 2 {
         i -= 2;
-        p = pair(z, c, i) + z2 * p;
+        p = z2.mul_add(p, pair(z, c, i));
     }
     p
 }

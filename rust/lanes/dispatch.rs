@@ -1,7 +1,8 @@
 //! Running generic lane code on a chosen path: the entry the lane loop of issue 18 will use.
 //! A task is a generic function of its lane type ([`LaneTask::run`]); [`run_on`]
-//! instantiates it for `f64` or, inside a `#[target_feature(enable = "avx2")]` (or
-//! `"avx512f"`) function reached only after the run-time check, for `F64x4` (`F64x8`). A
+//! instantiates it for `f64` (in an `"fma"` entry where the CPU has FMA) or, inside a
+//! `#[target_feature(enable = "avx2,fma")]` (or `"avx512f"`) function reached only after the
+//! run-time check, for `F64x4` (`F64x8`). A
 //! caller never names the vector types, so no safe code can create one on a CPU without
 //! the extension. Adding a path is its `Lane` type's file, its `Path` variant and one arm
 //! here.
@@ -10,15 +11,33 @@ use super::{Lane, Path};
 use crate::error::{Error, Result};
 
 /// Code generic over its lane type. `run` must be `#[inline(always)]` (and so must what it
-/// calls): only code inlined into the AVX2 entry is compiled with AVX2; a call left out of
-/// line would take each vector operation through a function call.
+/// calls, closures included: a closure is not): only code inlined into a vector entry is
+/// compiled with its extension; a call left out of line would take each vector operation
+/// through a function call.
 pub trait LaneTask {
     type Output;
     fn run<L: Lane>(self) -> Self::Output;
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "fma")]
+fn run_scalar_fma<T: LaneTask>(task: T) -> T::Output {
+    task.run::<f64>()
+}
+
+/// The scalar twin: in the FMA entry where the CPU has FMA, else in the baseline build (the
+/// same bits: `mul_add` is exact either way).
+fn run_scalar<T: LaneTask>(task: T) -> T::Output {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has FMA (checked just above).
+        return unsafe { run_scalar_fma(task) };
+    }
+    task.run::<f64>()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
 fn run_avx2<T: LaneTask>(task: T) -> T::Output {
     task.run::<super::F64x4>()
 }
@@ -35,7 +54,7 @@ pub fn run_on<T: LaneTask>(path: Path, task: T) -> T::Output {
     match path {
         #[cfg(target_arch = "x86_64")]
         Path::Avx2 if path.available() => {
-            // SAFETY: the CPU has AVX2 (checked just above).
+            // SAFETY: the CPU has AVX2 and FMA (`Path::available`, just above).
             unsafe { run_avx2(task) }
         }
         #[cfg(target_arch = "x86_64")]
@@ -43,7 +62,7 @@ pub fn run_on<T: LaneTask>(path: Path, task: T) -> T::Output {
             // SAFETY: the CPU has AVX-512F (checked just above).
             unsafe { run_avx512(task) }
         }
-        _ => task.run::<f64>(),
+        _ => run_scalar(task),
     }
 }
 

@@ -1,5 +1,6 @@
 //! Lanes: an `f64`-like type of `LANES` lanes, so that one kernel written once over [`Lane`]
-//! runs on one value (`f64`, the scalar twin) or on four at a time (`F64x4`, AVX2), with the
+//! runs on one value (`f64`, the scalar twin) or on four or eight at a time (`F64x4`, AVX2 with
+//! FMA; `F64x8`, AVX-512F), with the
 //! SAME BITS in every lane. This is the foundation of issue 18 (seeds of a Monte Carlo batch
 //! in SIMD lanes): row `k` of a lane batch can equal the scalar run of seed `k` only if every
 //! operation on a lane rounds exactly as the scalar one does.
@@ -11,29 +12,37 @@
 //! (AVX `*pd`) instruction:
 //!
 //! - `+ - * /` and `sqrt` (correctly rounded, round-to-nearest-even, no flush to zero: the
-//!   process keeps the default MXCSR), negation and `abs` (sign bit only), comparisons (ordered, quiet:
-//!   false on NaN, like Rust's `<`), `select`, `round` (to nearest, ties to even: `roundpd`
-//!   with `_MM_FROUND_TO_NEAREST_INT` and `f64::round_ties_even`), and the bit operations
-//!   on the 64-bit patterns ([`Lane::bits_and`] and its siblings).
-//! - NO fused multiply-add: `mul_add` without hardware FMA is a slow software call, and a
-//!   fused product on one path only changes the rounding. Rust never contracts `a * b + c`
-//!   by itself, and the crate does not enable the `fma` target feature.
+//!   process keeps the default MXCSR), negation and `abs` (sign bit only), comparisons
+//!   (ordered, quiet: false on NaN, like Rust's `<`), `select`, `round` (to nearest, ties to
+//!   even: `roundpd` with `_MM_FROUND_TO_NEAREST_INT` and `f64::round_ties_even`), and the bit
+//!   operations on the 64-bit patterns ([`Lane::bits_and`] and its siblings).
+//! - Fused multiply-add only where written, through [`Lane::mul_add`]: IEEE's
+//!   `fusedMultiplyAdd`, one rounding, so `vfmadd` on a vector path, `vfmadd` in the scalar
+//!   twin compiled for FMA and the platform's `fma` (exact in software where the CPU has no
+//!   FMA) give the same bits. Rust never contracts `a * b + c` by itself.
 //! - No approximate instruction (`rcp`, `rsqrt`), no `sqrt`-free tricks that differ, no
 //!   library call inside the vector part. A lane the kernel does not cover (out of range, NaN,
-//!   infinite) is recomputed per lane by the same library function on both paths
+//!   infinite) is recomputed per lane by the same library function on every path
 //!   ([`fallback`]), so its bits agree too.
-//! - The operations are written in the same order on both paths (the kernel is one generic
+//! - The operations are written in the same order on every path (the kernel is one generic
 //!   function); the compiler does not reassociate floating-point arithmetic.
 //!
-//! NaN payloads: a kernel's fallback replaces every lane whose input is NaN, so no payload
-//! produced inside the vector part reaches a result.
+//! NaN payloads and signs are not part of the rule: when an operation has NaN operands, x86
+//! returns one of them by instruction form (`vfmadd132`, `213`, `231` are the compiler's
+//! choice), so a NaN result is NaN on every path but not always the same NaN. A kernel's
+//! fallback replaces every lane whose input is NaN, so no payload produced inside the vector
+//! part reaches its results; the lane loop must compare (or canonicalize) NaN results as
+//! NaN, not by their bits.
 //!
 //! # Picking the path
 //!
-//! [`Path::best`] is the widest path the CPU offers (AVX2 after `is_x86_feature_detected!`,
-//! otherwise the scalar twin; non-x86 targets always take the scalar twin). `F64x4` is only
-//! created inside `#[target_feature(enable = "avx2")]` functions reached after that check
-//! (the slice entries of `trig.rs` and `pow.rs`); the wheel stays portable.
+//! [`Path::best`] is the widest path the CPU offers (AVX-512F, else AVX2 with FMA, after
+//! `is_x86_feature_detected!`; otherwise the scalar twin; non-x86 targets always take the
+//! scalar twin). The vector types are only created inside `#[target_feature]` functions
+//! reached after that check (`dispatch.rs`); the wheel stays portable. The scalar twin runs
+//! in an FMA-enabled entry where the CPU has FMA (`mul_add` one instruction) and in the
+//! baseline one otherwise (`mul_add` a call to the exact software `fma`): the same bits,
+//! only slower.
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
@@ -140,6 +149,8 @@ pub trait Lane:
     fn bit_set(self, n: u32) -> Self::Mask;
     /// `sqrt(x)`, correctly rounded (IEEE 754: `sqrtsd` and `vsqrtpd` give the same bits).
     fn sqrt(self) -> Self;
+    /// `self * b + c` with one rounding (IEEE 754 `fusedMultiplyAdd`; module doc).
+    fn mul_add(self, b: Self, c: Self) -> Self;
 
     /// `|self|` with the sign bit of `sign` (`f64::copysign`).
     #[inline(always)]
@@ -156,8 +167,8 @@ pub trait Lane:
     fn is_finite(self) -> Self::Mask {
         self.abs().le(Self::splat(f64::MAX))
     }
-    /// The smaller lane by IEEE 754-2008 `minNum`, `f64::min`'s rule: a NaN operand gives the
-    /// other one. The packed `vminpd` alone does not (it returns its second operand when
+    /// The smaller lane by `f64::min`'s rule (IEEE 754-2008 `minNum`, except that a signalling
+    /// NaN also gives the other operand, as in Rust): a NaN operand gives the other one. The packed `vminpd` alone does not (it returns its second operand when
     /// either is NaN), and whether a NaN torque survives a clamp decides whether a run
     /// diverges, so the lanes must follow the scalar rule. Of `-0` and `+0`, `self`.
     #[inline(always)]
@@ -179,7 +190,7 @@ pub(crate) const SIGN_BIT: u64 = 1 << 63;
 pub enum Path {
     /// The scalar twin (`f64`, one lane).
     Scalar,
-    /// Four lanes of AVX2 (x86-64 only).
+    /// Four lanes of AVX2 with FMA (x86-64 only).
     Avx2,
     /// Eight lanes of AVX-512F (x86-64 only).
     Avx512,
@@ -203,7 +214,10 @@ impl Path {
         match self {
             Path::Scalar => true,
             #[cfg(target_arch = "x86_64")]
-            Path::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Path::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
             #[cfg(target_arch = "x86_64")]
             Path::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
@@ -293,53 +307,97 @@ pub(crate) mod testing;
 mod tests {
     use super::*;
 
-    /// `sqrt`, `copysign`, `min_num`, `max_num`, `is_nan`, `is_finite` of every pair of
-    /// inputs, as bit patterns (masks as 0/1), on the lane type of the path.
-    struct Ops<'a>(&'a [f64], &'a [f64]);
+    /// The number of results per lane of [`Ops`].
+    const OPS: usize = 24;
+    /// Its first results that are arithmetic (the rest are bit operations and masks).
+    const ARITHMETIC: usize = 13;
+
+    /// Every method of the trait on the lanes of `(x, y, z)`, as bit patterns (masks as 0/1),
+    /// on the lane type of the path.
+    struct Ops<'a>(&'a [f64], &'a [f64], &'a [f64]);
 
     impl LaneTask for Ops<'_> {
-        type Output = Vec<[u64; 6]>;
+        type Output = Vec<[u64; OPS]>;
         #[inline(always)]
         fn run<L: Lane>(self) -> Self::Output {
             let mut out = Vec::with_capacity(self.0.len());
-            for (a, b) in self.0.chunks(L::LANES).zip(self.1.chunks(L::LANES)) {
-                let (Some(x), Some(y)) = (L::from_slice(a), L::from_slice(b)) else {
-                    break;
-                };
-                let r = [x.sqrt(), x.copysign(y), x.min_num(y), x.max_num(y)].map(|v| v.to_array());
-                let (nan, fin) = (x.is_nan().bitmask(), x.is_finite().bitmask());
-                for i in 0..L::LANES {
-                    out.push([
-                        r[0].as_ref()[i].to_bits(),
-                        r[1].as_ref()[i].to_bits(),
-                        r[2].as_ref()[i].to_bits(),
-                        r[3].as_ref()[i].to_bits(),
-                        u64::from(nan >> i & 1),
-                        u64::from(fin >> i & 1),
-                    ]);
+            let n = self.0.len() / L::LANES * L::LANES;
+            for i in (0..n).step_by(L::LANES) {
+                let lanes = |v: &[f64]| L::from_slice(&v[i..]).expect("a full batch");
+                let (x, y, z) = (lanes(self.0), lanes(self.1), lanes(self.2));
+                let k = shift(i);
+                let m = x.lt(y);
+                let v = [
+                    x + y,
+                    x - y,
+                    x * y,
+                    x / y,
+                    -x,
+                    x.abs(),
+                    x.sqrt(),
+                    x.mul_add(y, z),
+                    x.copysign(y),
+                    x.min_num(y),
+                    x.max_num(y),
+                    x.round(),
+                    L::select(m, x, y),
+                    x.bits_and(0x800f_ffff_0000_ffff),
+                    x.bits_or(0x0010_0000_0000_0001),
+                    x.bits_add(0x0000_0001_0000_0003),
+                    x.bits_sub(y),
+                    x.bits_xor(y),
+                    x.bits_shr(k),
+                    x.bits_shl(k),
+                ]
+                .map(|v| v.to_array());
+                let masks = [
+                    m,
+                    x.le(y),
+                    x.gt(y) | x.ge(y) & x.eq(y),
+                    x.bit_set(k) ^ x.is_nan() ^ !x.is_finite(),
+                ]
+                .map(|m| m.bitmask());
+                for j in 0..L::LANES {
+                    let mut r = [0u64; OPS];
+                    for (k, a) in v.iter().enumerate() {
+                        r[k] = a.as_ref()[j].to_bits();
+                    }
+                    for (k, b) in masks.iter().enumerate() {
+                        r[v.len() + k] = u64::from(b >> j & 1);
+                    }
+                    out.push(r);
                 }
             }
             out
         }
     }
 
-    /// Every pair of specials (zeros, subnormals, MAX, inf, NaN with payloads, powers of two)
-    /// and random patterns: the AVX2 path gives the scalar twin's bits, and the scalar twin
-    /// gives the standard library's (`f64::min`/`max` except for a pair of zeros of opposite
-    /// sign, where IEEE lets either be returned and the lanes return `self`).
+    /// The shift count of entry `i`: the same for the eight entries of each aligned group,
+    /// so that a lane batch of any width shares it.
+    fn shift(i: usize) -> u32 {
+        (i / 8 % 64) as u32
+    }
+
+    /// Every triple of specials (zeros, subnormals, MAX, inf, NaN with payloads, powers of
+    /// two) and random patterns: every vector path gives the scalar twin's bits for every
+    /// method, and the scalar twin gives the standard library's where one exists
+    /// (`f64::min`/`max` except for a pair of zeros of opposite sign, where IEEE lets either
+    /// be returned and the lanes return `self`; `mul_add`, `copysign`, `round_ties_even`,
+    /// the masks). The cross-path comparison is what guards the lanes' semantics.
     #[test]
-    fn the_derived_operations_follow_f64_on_every_path() {
+    fn every_operation_gives_the_same_bits_on_every_path() {
         let sp = testing::specials();
-        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
         for &x in &sp {
             for &y in &sp {
                 a.push(x);
                 b.push(y);
+                c.push(sp[(a.len() * 7) % sp.len()]);
             }
         }
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         for _ in 0..100_000 {
-            for v in [&mut a, &mut b] {
+            for v in [&mut a, &mut b, &mut c] {
                 state = state
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
@@ -347,24 +405,66 @@ mod tests {
             }
         }
         let n = a.len() / 8 * 8;
-        let scalar = run_on(Path::Scalar, Ops(&a[..n], &b[..n]));
+        let scalar = run_on(Path::Scalar, Ops(&a[..n], &b[..n], &c[..n]));
         assert_eq!(scalar.len(), n);
-        for path in Path::ALL.into_iter().filter(|p| p.available()) {
-            assert!(run_on(path, Ops(&a[..n], &b[..n])) == scalar, "{path:?}");
+        for path in Path::ALL.into_iter().filter(|p| *p != Path::Scalar) {
+            if !path.available() {
+                eprintln!(
+                    "note: no {} on this CPU, its path is not tested",
+                    path.name()
+                );
+                continue;
+            }
+            let got = run_on(path, Ops(&a[..n], &b[..n], &c[..n]));
+            assert_eq!(got.len(), n);
+            for (i, (g, s)) in got.iter().zip(&scalar).enumerate() {
+                // A NaN result's payload and sign are not part of the rule (module doc).
+                let nan = |v: u64| f64::from_bits(v).is_nan();
+                let agree = g
+                    .iter()
+                    .zip(s)
+                    .enumerate()
+                    .all(|(k, (u, v))| u == v || (k < ARITHMETIC && nan(*u) && nan(*v)));
+                let (x, y, z) = (a[i], b[i], c[i]);
+                assert!(
+                    agree,
+                    "{path:?}: entry {i}: {x:e} {y:e} {z:e}: {g:?} against {s:?}"
+                );
+            }
         }
-        for ((&x, &y), r) in a.iter().zip(&b).zip(&scalar) {
+        for ((i, &x), (&y, &z)) in a[..n].iter().enumerate().zip(b.iter().zip(&c)) {
+            let r = &scalar[i];
             let same = |got: u64, want: f64| {
                 got == want.to_bits() || (want.is_nan() && f64::from_bits(got).is_nan())
             };
-            assert!(same(r[0], x.sqrt()), "sqrt {x:e}");
-            assert_eq!(r[1], x.copysign(y).to_bits(), "copysign {x:e} {y:e}");
+            assert!(same(r[2], x * y) && same(r[3], x / y), "{x:e} {y:e}");
+            assert!(same(r[7], x.mul_add(y, z)), "mul_add {x:e} {y:e} {z:e}");
+            assert_eq!(r[8], x.copysign(y).to_bits(), "copysign {x:e} {y:e}");
             let zeros = x == 0.0 && y == 0.0;
-            assert!(zeros || same(r[2], x.min(y)), "min {x:e} {y:e}");
-            assert!(zeros || same(r[3], x.max(y)), "max {x:e} {y:e}");
+            assert!(zeros || same(r[9], x.min(y)), "min {x:e} {y:e}");
+            assert!(zeros || same(r[10], x.max(y)), "max {x:e} {y:e}");
             if zeros {
-                assert_eq!((r[2], r[3]), (x.to_bits(), x.to_bits()));
+                assert_eq!((r[9], r[10]), (x.to_bits(), x.to_bits()));
             }
-            assert_eq!((r[4] == 1, r[5] == 1), (x.is_nan(), x.is_finite()), "{x:e}");
+            assert!(same(r[11], x.round_ties_even()), "round {x:e}");
+            assert_eq!(
+                r[12],
+                if x < y { x } else { y }.to_bits(),
+                "select {x:e} {y:e}"
+            );
+            let k = shift(i);
+            assert_eq!(
+                (r[18], r[19]),
+                (x.to_bits() >> k, x.to_bits() << k),
+                "shifts"
+            );
+            assert_eq!(r[20] == 1, x < y, "lt {x:e} {y:e}");
+            assert_eq!(r[21] == 1, x <= y, "le {x:e} {y:e}");
+            assert_eq!(
+                r[23] == 1,
+                (x.to_bits() >> k & 1 == 1) ^ x.is_nan() ^ !x.is_finite(),
+                "bit_set, is_nan, is_finite {x:e}"
+            );
         }
     }
 }

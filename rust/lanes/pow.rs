@@ -5,13 +5,14 @@
 //!
 //! 1. **Logarithm in double-double.** `x = 2^e m`, `m` in `[sqrt(1/2), sqrt(2))` (from the bit
 //!    pattern: exponent field and mantissa, one select to halve `m`). With `f = m - 1`
-//!    (exact), `s = f / (2 + f)` is carried as `sh + sl` (the division's remainder by
-//!    Dekker's product), and `ln m = 2 atanh s = 2s + 2 s^3 T(s^2)`, `T` the minimax polynomial
+//!    (exact), `s = f / (2 + f)` is carried as `sh + sl` (the division's remainder by an
+//!    exact product, `dd::two_prod`), and `ln m = 2 atanh s = 2s + 2 s^3 T(s^2)`, `T` the minimax polynomial
 //!    of degree 6 on `|s| <= 0.1716` (`scripts/fit_lane_polynomials.py`; its absolute error
 //!    in `ln m` is `2^-61.8`), by the second-order Horner scheme (`dd::horner2`, as the other
 //!    polynomial here). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
 //!    exact), summed error-free into `lh + ll`.
-//! 2. **`t = y ln x`** in double-double (Dekker's product, no FMA).
+//! 2. **`t = y ln x`** in double-double (`dd::two_prod`: the product's error by one fused
+//!    multiply-add).
 //! 3. **exp with table-free reduction.** `k = round(th / ln 2)`,
 //!    `r = th - k LN2_HI - k LN2_LO + tl` (the first difference error-free), `|r| <= ln2/2`;
 //!    `e^r = 1 + r + r^2 E(r)` with `E` the minimax polynomial of degree 10 (the same script;
@@ -26,7 +27,7 @@
 //!
 //! Measured error against mpmath at 40 digits (`pytest tests/test_lane_math.py -s`, 20,000
 //! `x` log-uniform over `[1e-300, 1e300]` for each of six `y`): at most 0.618 ulp inside the
-//! kernel's range, the same on both paths.
+//! kernel's range, the same on every path.
 
 use super::dd::{fast_two_sum, horner2, two_prod, two_sum};
 use super::{fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel};

@@ -25,6 +25,10 @@ impl Lane for f64 {
         f64::sqrt(self)
     }
     #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        f64::mul_add(self, b, c)
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         f64::abs(self)
     }

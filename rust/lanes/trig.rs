@@ -18,16 +18,17 @@
 //!    here for this range). Three parts of 36 bits alone would leave `2^-108`: a few ulps
 //!    of so small an `r`, hence the fourth.
 //! 3. **Polynomials: minimax** on `z = rh^2` over `|r| <= pi/4`, fitted by
-//!    `scripts/fit_lane_trig.py` (Remez's exchange in mpmath at 60 digits, each coefficient
-//!    rounded to a double and the higher ones refitted): `sin r = r + r z S(z)` and
-//!    `cos r = 1 - z/2 + z^2 C(z)`, `S` and `C` of degree 5, evaluated by the second-order Horner
-//!    scheme (`dd::horner2`: half the latency of Horner's; the tails are below `r/12` and `1/24`, so their own
-//!    roundings stay far below the result's ulp). The tails' approximation errors relative to
-//!    the functions are `2^-57.9` (sin) and `2^-63.9` (cos). `z` is rounded once, not carried
-//!    exactly (no Dekker product: the fdlibm budget, at most 0.31 ulp of `cos` at
-//!    `|r| = pi/4`); `1 - z/2` is formed with its rounding error recovered (the fdlibm `w`
-//!    trick); `rl` enters through `sin(rh + rl) = sin rh + rl cos rh` and
-//!    `cos(rh + rl) = cos rh - rl sin rh` to first order.
+//!    `scripts/fit_lane_polynomials.py` (Remez's exchange in mpmath at 60 digits, the
+//!    coefficients rounded to doubles): `sin r = r + r z S(z)` and `cos r = 1 - z/2 +
+//!    z^2 C(z)`, `S` and `C` of degree 5, evaluated by the second-order Horner scheme
+//!    (`dd::horner2`: half the latency of Horner's; at `|r| = pi/4` the tails are about `r/10`
+//!    and `1/64`, so their own roundings stay far below the result's ulp). The tails' approximation errors
+//!    relative to the functions are `2^-57.9` (sin) and `2^-63.9` (cos). `z = rh^2` is carried exactly
+//!    as `z + zl` (the product's error by one fused multiply-add, [`Lane::mul_add`]: the same
+//!    bits on every path), so `1 - z/2` is formed with its rounding error recovered (the
+//!    fdlibm `w` trick) and `zl` enters both tails; `rl` enters through
+//!    `sin(rh + rl) = sin rh + rl cos rh` and `cos(rh + rl) = cos rh - rl sin rh` to first
+//!    order. The last multiplication and addition of each tail are fused.
 //! 4. **Quadrant by selects and sign bits**: `(sin, cos)` of `x` is `(s, c)`, `(c, -s)`,
 //!    `(-s, -c)`, `(-c, s)` for `k mod 4 = 0, 1, 2, 3` (a select swaps, the signs are bit 1
 //!    of `k` and of `k + 1` moved into the sign bit).
@@ -37,10 +38,10 @@
 //! `sin(+-0) = +-0`, `cos(+-0) = 1`, a subnormal `x` gives `sin x = x`. Measured error
 //! against mpmath at 40 digits (`pytest tests/test_lane_math.py -s`, 20,004 samples: dense
 //! over `|x| <= 10`, log-spread to the limit, doubles next to multiples of `pi/2`): at most
-//! 0.733 ulp (sin) and 0.706 ulp (cos), the same on both paths; the worst cases are
+//! SIN_ULP ulp (sin) and COS_ULP ulp (cos), the same on every path; the worst cases are
 //! `|r|` near `pi/4`, where the roundings of `z` and of the tails show.
 
-use super::dd::{fast_two_sum, horner2, two_sum};
+use super::dd::{fast_two_sum, horner2, two_prod, two_sum};
 use super::{
     fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel, SIGN_BIT,
 };
@@ -58,7 +59,7 @@ const P2: f64 = 2.5633441515839558e-12;
 const P3: f64 = 1.0562999066944068e-23;
 const P4: f64 = 4.3359050650618903e-35;
 
-// The minimax tails on `z = r^2`, `|r| <= pi/4` (`scripts/fit_lane_trig.py`: Remez at 60
+// The minimax tails on `z = r^2`, `|r| <= pi/4` (`scripts/fit_lane_polynomials.py`: Remez at 60
 // digits, rounded to doubles lowest first with a refit of the rest after each rounding).
 /// `sin r = r + r z S(z)`: the tail's largest error relative to `sin r` is `2^-57.9`.
 const S: [f64; 6] = [
@@ -67,7 +68,7 @@ const S: [f64; 6] = [
     -0.00019841269829358528,
     2.7557313538514276e-06,
     -2.505073438927831e-08,
-    1.5895433291806375e-10,
+    1.5895433291806346e-10,
 ];
 /// `cos r = 1 - z/2 + z^2 C(z)`: the tail's largest error relative to `cos r` is `2^-63.9`.
 const C: [f64; 6] = [
@@ -89,17 +90,20 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
     let (s1, e1) = two_sum(y1, -(k * L::splat(P2)));
     let (s2, e2) = two_sum(s1, -(k * L::splat(P3)));
     let (rh, rl) = fast_two_sum(s2, (e1 + e2) - k * L::splat(P4));
-    // Kernels on [-pi/4, pi/4]: z = rh^2 rounded once (its error costs at most 0.31 ulp of
-    // the cosine at |r| = pi/4, the fdlibm budget), the tails by the second-order Horner
-    // scheme (`horner2`).
-    let z = rh * rh;
+    // Kernels on [-pi/4, pi/4]: z + zl = rh^2 exactly (one fused multiply-add), the tails by
+    // the second-order Horner scheme (`horner2`) with fused steps.
+    let (z, zl) = two_prod(rh, rh);
     let z2 = z * z;
     let half = L::splat(0.5);
     let one = L::splat(1.0);
-    let s = rh + ((rh * z) * horner2(z, z2, &S) + rl * (one - half * z));
+    let s = rh
+        + (rh * z).mul_add(
+            horner2(z, z2, &S),
+            rh * zl * L::splat(S[0]) + rl * (one - half * z),
+        );
     let hz = half * z;
     let w = one - hz;
-    let c = w + (((one - w) - hz) + (z2 * horner2(z, z2, &C) - rh * rl));
+    let c = w + ((((one - w) - hz) - half * zl) + z2.mul_add(horner2(z, z2, &C), -(rh * rl)));
     // Quadrant n = k mod 4 (the low bits of q): swap when n is odd; the sign of sin is bit 1
     // of n, that of cos bit 1 of n + 1, moved to the sign bit.
     let odd = q.bit_set(0);
