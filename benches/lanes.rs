@@ -33,7 +33,7 @@ fn inputs(lo: f64, hi: f64, log: bool) -> Vec<f64> {
 
 fn bench(c: &mut Criterion) {
     let mut paths = vec![("scalar_twin", Path::Scalar)];
-    for path in [Path::Avx2, Path::Avx512] {
+    for path in Path::VECTOR {
         if path.available() {
             paths.push((path.name(), path));
         } else {

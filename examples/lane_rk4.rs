@@ -190,10 +190,7 @@ fn main() {
             "pass {pass}: library Plant::step {lib:.1} ns, scalar twin {:.1} ns",
             ns(scalar)
         );
-        for path in [Path::Avx2, Path::Avx512]
-            .into_iter()
-            .filter(|p| p.available())
-        {
+        for path in Path::VECTOR.into_iter().filter(|p| p.available()) {
             let (t, _) = run_on(
                 path,
                 Run {

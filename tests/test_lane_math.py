@@ -138,7 +138,7 @@ def test_bad_arguments():
         _core._lane_math("pow", np.zeros(3))
     with pytest.raises(ParameterError, match="y"):
         _core._lane_math("sin", np.zeros(3), y=1.0)
-    with pytest.raises(ParameterError, match="path"):
+    with pytest.raises(ParameterError, match='path.*"scalar", "avx2", "avx512" or "best"'):
         _core._lane_math("sin", np.zeros(3), path="neon")
     with pytest.raises(ValueError, match="x"):
         _core._lane_math("sin", np.zeros((2, 2)))

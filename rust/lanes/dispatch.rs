@@ -89,7 +89,7 @@ mod tests {
     fn every_path_gives_the_scalar_bits() {
         let x: Vec<f64> = (0..1001).map(|i| (i as f64 - 500.0) * 0.37).collect();
         let scalar = run_on(Path::Scalar, Sines(x.clone()));
-        for path in [Path::Avx2, Path::Avx512, Path::best()] {
+        for path in Path::VECTOR.into_iter().chain([Path::best()]) {
             let other = run_on(path, Sines(x.clone()));
             assert!(scalar
                 .iter()

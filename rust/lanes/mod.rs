@@ -196,6 +196,8 @@ pub enum Path {
 impl Path {
     /// Every path, narrowest first.
     pub const ALL: [Path; 3] = [Path::Scalar, Path::Avx2, Path::Avx512];
+    /// The vector paths, narrowest first (`ALL` without the scalar twin).
+    pub const VECTOR: [Path; 2] = [Path::ALL[1], Path::ALL[2]];
 
     /// The widest path this CPU can run.
     pub fn best() -> Path {
@@ -401,14 +403,7 @@ mod tests {
         let n = a.len() / 8 * 8;
         let scalar = run_on(Path::Scalar, Ops(&a[..n], &b[..n], &c[..n]));
         assert_eq!(scalar.len(), n);
-        for path in Path::ALL.into_iter().filter(|p| *p != Path::Scalar) {
-            if !path.available() {
-                eprintln!(
-                    "note: no {} on this CPU, its path is not tested",
-                    path.name()
-                );
-                continue;
-            }
+        for path in testing::vector_paths_here("every operation") {
             let got = run_on(path, Ops(&a[..n], &b[..n], &c[..n]));
             assert_eq!(got.len(), n);
             for (i, (g, s)) in got.iter().zip(&scalar).enumerate() {

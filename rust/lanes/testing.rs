@@ -121,6 +121,22 @@ pub fn pow_inputs(n: usize) -> Vec<f64> {
     x
 }
 
+/// The vector paths this CPU can run; a printed note, naming `what`, for each it lacks.
+pub fn vector_paths_here(what: &str) -> Vec<Path> {
+    Path::VECTOR
+        .into_iter()
+        .filter(|p| {
+            if !p.available() {
+                eprintln!(
+                    "note: {what}: this CPU has no {}, its path is not tested",
+                    p.name()
+                );
+            }
+            p.available()
+        })
+        .collect()
+}
+
 /// The slice kernel `f` gives the same bits on every vector path the CPU has as on the scalar
 /// twin (also on a 3-entry prefix; the full length is not a multiple of the lane counts); a
 /// printed note for each path the CPU lacks.
@@ -129,14 +145,7 @@ pub fn assert_paths_agree<const M: usize>(
     x: &[f64],
     f: impl Fn(Path, &[f64], &mut [f64], &mut [f64]) -> crate::Result<()>,
 ) {
-    for path in Path::ALL.into_iter().filter(|p| *p != Path::Scalar) {
-        if !path.available() {
-            eprintln!(
-                "note: {name}: this CPU has no {}, its path is not tested",
-                path.name()
-            );
-            continue;
-        }
+    for path in vector_paths_here(name) {
         for len in [x.len(), 3] {
             let x = &x[..len];
             let run = |p| {

@@ -27,9 +27,13 @@ pub fn lane_math<'py>(
         )));
     }
     let path = Path::from_name(path).ok_or_else(|| {
+        let names: Vec<String> = Path::ALL
+            .iter()
+            .map(|p| format!("{:?}", p.name()))
+            .collect();
         to_py(Error::parameter(
             "path",
-            "expected \"scalar\", \"avx2\", \"avx512\" or \"best\"",
+            format!("expected one of {} or \"best\"", names.join(", ")),
         ))
     })?;
     let y = y.map(|v| convert::real("y", v)).transpose()?;
