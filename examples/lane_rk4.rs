@@ -1,18 +1,23 @@
 //! Feasibility probe for issue 18 (docs/SIMD.md): one RK4 step (`Ts` = 0.01 s, one substep) of
-//! the paper's 2-DOF arm for four (AVX2) or eight (AVX-512) seeds at once, with the lane
-//! kernel's `sin_cos`, against the library's scalar `Plant::step` (glibc `sin`/`cos`). Prints
+//! the paper's 2-DOF arm for four (AVX2) or eight (AVX-512) seeds at once, against the library's scalar `Plant::step` (glibc `sin`/`cos`). Prints
 //! nanoseconds per seed-step and the ratios; no result of the library depends on it.
 //!
-//! The lane arm below restates `Arm2::acceleration` (rust/plant/arm2.rs) over `Lane`: a probe
-//! of what lanes can gain, not a second plant (the lane loop will make the plant itself
-//! generic). It is checked against the library's arm on the first steps.
+//! The arm is the library's `Arm2::acceleration_lanes` (rust/plant/arm2.rs), whose `f64`
+//! instance with `Libm` is the library's scalar acceleration; the RK4 around it is the probe's
+//! own (the library's is over nalgebra states). Three sources of the sines and cosines: libm
+//! lane by lane, the lane kernel with `cos(q1 + q2)` from a third call, and the kernel with the
+//! angle sum. Each is checked against the library's arm on 500 steps (the libm scalar twin bit
+//! for bit).
 //!
 //! Usage: cargo run --release --example lane_rk4 [steps]
 
 use std::hint::black_box;
 use std::time::Instant;
 
-use ditsmpc::lanes::{run_on, trig::sin_cos, Lane, LaneTask, Path};
+use std::marker::PhantomData;
+
+use ditsmpc::lanes::trig::{Kernel, Libm, TrigSource};
+use ditsmpc::lanes::{run_on, Lane, LaneTask, Path};
 use ditsmpc::plant::Plant;
 use ditsmpc::Arm2;
 use nalgebra::{SMatrix, Vector2};
@@ -22,40 +27,27 @@ const TS: f64 = 0.01;
 /// `[q1, q2, q1', q2']` of every lane.
 type LaneState<L> = [L; 4];
 
-/// `q''` of `Arm2` (eqs. 83-85) per lane: the operations of `Arm2::acceleration` in its order.
-#[inline(always)]
-fn acceleration<L: Lane>(a: &Arm2, s: &LaneState<L>, tau: &[L; 2]) -> [L; 2] {
-    let sp = L::splat;
-    let (q1, q2, d1, d2) = (s[0], s[1], s[2], s[3]);
-    let (s2, c2) = sin_cos(q2);
-    let (_, c1) = sin_cos(q1);
-    let (_, c12) = sin_cos(q1 + q2);
-    // C q' with C = [[-bs q2', -bs (q1' + q2')], [bs q1', 0]], bs = q02 sin q2.
-    let bs = sp(a.q02) * s2;
-    let cdq = [
-        -bs * d2 * d1 + -(bs * (d1 + d2)) * d2,
-        bs * d1 * d1 + sp(0.0) * d2,
-    ];
-    let g = [
-        sp(a.g1 * a.g) * c1 + sp(a.g2 * a.g) * c12,
-        sp(a.g2 * a.g) * c12,
-    ];
-    let rhs = [tau[0] - cdq[0] - g[0], tau[1] - cdq[1] - g[1]];
-    let m11 = sp(a.v) + sp(a.q01) + sp(2.0) * sp(a.q02) * c2;
-    let m12 = sp(a.q01) + sp(a.q02) * c2;
-    let m22 = sp(a.q01);
-    let det = m11 * m22 - m12 * m12;
-    [
-        (m22 * rhs[0] - m12 * rhs[1]) / det,
-        (m11 * rhs[1] - m12 * rhs[0]) / det,
-    ]
+/// The kernel's `sin_cos` with `cos(q1 + q2)` from a third call (the form measured before the
+/// angle sum of [`Kernel`]).
+struct KernelThreeCalls;
+
+impl TrigSource for KernelThreeCalls {
+    #[inline(always)]
+    fn sin_cos<L: Lane>(x: L) -> (L, L) {
+        Kernel::sin_cos(x)
+    }
+    #[inline(always)]
+    fn cos_sum<L: Lane>(a: L, b: L, _sc_a: (L, L), _sc_b: (L, L)) -> L {
+        Kernel::sin_cos(a + b).1
+    }
 }
 
-/// `s'` of the arm (no closure: a closure is not `#[inline(always)]`, and one left out of line
-/// takes every vector operation out of the AVX2 function, which halved the lane path's speed).
+/// `s'` of the arm: the library's own `Arm2::acceleration_lanes` (no closure: a closure is not
+/// `#[inline(always)]`, and one left out of line takes every vector operation out of the AVX2
+/// function, which halved the lane path's speed).
 #[inline(always)]
-fn derivative<L: Lane>(a: &Arm2, x: &LaneState<L>, tau: &[L; 2]) -> LaneState<L> {
-    let q = acceleration(a, x, tau);
+fn derivative<L: Lane, T: TrigSource>(a: &Arm2, x: &LaneState<L>, tau: &[L; 2]) -> LaneState<L> {
+    let q = a.acceleration_lanes::<L, T>([x[0], x[1]], [x[2], x[3]], *tau);
     [x[2], x[3], q[0], q[1]]
 }
 
@@ -72,11 +64,11 @@ fn axpy<L: Lane>(x: &LaneState<L>, k: &LaneState<L>, c: f64) -> LaneState<L> {
 }
 
 #[inline(always)]
-fn rk4<L: Lane>(a: &Arm2, s: &LaneState<L>, tau: &[L; 2], h: f64) -> LaneState<L> {
-    let k1 = derivative(a, s, tau);
-    let k2 = derivative(a, &axpy(s, &k1, 0.5 * h), tau);
-    let k3 = derivative(a, &axpy(s, &k2, 0.5 * h), tau);
-    let k4 = derivative(a, &axpy(s, &k3, h), tau);
+fn rk4<L: Lane, T: TrigSource>(a: &Arm2, s: &LaneState<L>, tau: &[L; 2], h: f64) -> LaneState<L> {
+    let k1 = derivative::<L, T>(a, s, tau);
+    let k2 = derivative::<L, T>(a, &axpy(s, &k1, 0.5 * h), tau);
+    let k3 = derivative::<L, T>(a, &axpy(s, &k2, 0.5 * h), tau);
+    let k4 = derivative::<L, T>(a, &axpy(s, &k3, h), tau);
     let mut x = *s;
     for i in 0..4 {
         x[i] = x[i] + (k1[i] + (k2[i] + k3[i]) * L::splat(2.0) + k4[i]) * L::splat(h / 6.0);
@@ -96,11 +88,12 @@ fn torque<L: Lane>(s: &LaneState<L>, k: usize) -> [L; 2] {
 
 /// `per_lane` steps of `LANES` seeds in lanes; returns the seconds per seed-step and every
 /// lane's final state.
-struct Run {
+struct Run<T> {
     per_lane: usize,
+    trig: std::marker::PhantomData<T>,
 }
 
-impl LaneTask for Run {
+impl<T: TrigSource> LaneTask for Run<T> {
     type Output = (f64, Vec<[f64; 4]>);
     #[inline(always)]
     fn run<L: Lane>(self) -> Self::Output {
@@ -114,7 +107,7 @@ impl LaneTask for Run {
         let t0 = Instant::now();
         for k in 0..self.per_lane {
             let tau = torque(&s, k);
-            s = rk4(&arm, black_box(&s), &tau, TS);
+            s = rk4::<L, T>(&arm, black_box(&s), &tau, TS);
         }
         let dt = t0.elapsed().as_secs_f64() / (self.per_lane * L::LANES) as f64;
         let lanes: Vec<[f64; 4]> = (0..L::LANES)
@@ -148,20 +141,57 @@ fn library(steps: usize, lanes: usize) -> (f64, [f64; 4]) {
     (t0.elapsed().as_secs_f64(), last)
 }
 
-/// The probe's arm against the library's: one seed, 500 steps, on every path.
+/// `Run` of `per_lane` steps with the sines and cosines from `T`.
+fn run<T: TrigSource>(per_lane: usize) -> Run<T> {
+    Run {
+        per_lane,
+        trig: PhantomData,
+    }
+}
+
+/// The lane arm against the library's: one seed, 500 steps, on every path, every source. With
+/// `Libm` the scalar twin is the library's own acceleration and must equal it bit for bit.
 fn check() {
+    check_source::<Libm>("libm", true);
+    check_source::<Kernel>("kernel", false);
+    check_source::<KernelThreeCalls>("kernel, three calls", false);
+}
+
+fn check_source<T: TrigSource>(name: &str, exact_scalar: bool) {
     let (_, lib) = library(500, 1);
     for path in Path::ALL {
-        let (_, lanes) = run_on(path, Run { per_lane: 500 });
+        let (_, lanes) = run_on(path, run::<T>(500));
         let err = (0..4)
             .map(|j| (lanes[0][j] - lib[j]).abs())
             .fold(0.0, f64::max);
         let scale = lib.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let bound = if exact_scalar && path == Path::Scalar {
+            0.0
+        } else {
+            1e-12 * scale
+        };
         assert!(
-            err <= 1e-12 * scale,
-            "{path:?}: {err:e} off the library's arm"
+            err <= bound,
+            "{path:?} ({name}): {err:e} off the library's arm"
         );
     }
+}
+
+/// One pass of every available path with one source: ns per seed-step, and the library's time
+/// over each.
+fn pass<T: TrigSource>(steps: usize, lib: f64) -> String {
+    let mut line = String::new();
+    for path in Path::ALL.into_iter().filter(|p| p.available()) {
+        let (t, _) = run_on(path, run::<T>(steps / path.lanes()));
+        let ns = t * 1e9;
+        line += &format!(
+            ", {} {:.1} ns (library / it = {:.2})",
+            path.name(),
+            ns,
+            lib / ns
+        );
+    }
+    line
 }
 
 fn main() {
@@ -169,8 +199,6 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(2_000_000);
-    let per = |t: f64| t / steps as f64 * 1e9;
-    let ns = |t: f64| t * 1e9;
     check();
     println!(
         "uptime: {}",
@@ -178,33 +206,14 @@ fn main() {
             .unwrap_or_default()
             .trim()
     );
-    for pass in 1..=3 {
-        let lib = per(library(steps, 4).0);
-        let (scalar, _) = run_on(
-            Path::Scalar,
-            Run {
-                per_lane: steps / 4,
-            },
+    for n in 1..=3 {
+        let lib = library(steps, 4).0 / steps as f64 * 1e9;
+        println!("pass {n}: library Plant::step {lib:.1} ns per seed-step");
+        println!("  libm per lane{}", pass::<Libm>(steps, lib));
+        println!(
+            "  kernel, three calls{}",
+            pass::<KernelThreeCalls>(steps, lib)
         );
-        let mut line = format!(
-            "pass {pass}: library Plant::step {lib:.1} ns, scalar twin {:.1} ns",
-            ns(scalar)
-        );
-        for path in Path::VECTOR.into_iter().filter(|p| p.available()) {
-            let (t, _) = run_on(
-                path,
-                Run {
-                    per_lane: steps / path.lanes(),
-                },
-            );
-            line += &format!(
-                ", {} {} lanes {:.1} ns per seed-step (library / it = {:.2})",
-                path.name(),
-                path.lanes(),
-                ns(t),
-                lib / ns(t)
-            );
-        }
-        println!("{line}");
+        println!("  kernel, angle sum{}", pass::<Kernel>(steps, lib));
     }
 }

@@ -12,7 +12,7 @@
 //!    polynomial here). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
 //!    exact), summed error-free into `lh + ll`.
 //! 2. **`t = y ln x`** in double-double (Dekker's product, no FMA).
-//! 3. **exp with table-free reduction.** `k = round(th / ln 2)`,
+//! 3. **exp with table-free reduction.** `k = round(th / ln 2)` (by the shifter, as in `trig`),
 //!    `r = th - k LN2_HI - k LN2_LO + tl` (the first difference error-free), `|r| <= ln2/2`;
 //!    `e^r = 1 + r + r^2 E(r)` with `E` the minimax polynomial of degree 10 (the same script;
 //!    relative error `2^-60.3`), the sum
@@ -103,17 +103,16 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     let (th, te) = two_prod(yl, lh);
     let (th, tl) = fast_two_sum(th, te + yl * ll);
     // e^t = 2^k e^r.
-    let k = (th * L::splat(INV_LN2)).round();
+    // k = round(th / ln 2), ties to even, by the shifter (as in `trig`): no `rint` call.
+    let q = th * L::splat(INV_LN2) + L::splat(SHIFTER);
+    let k = q - L::splat(SHIFTER);
     let (a, ae) = two_sum(th, -(k * L::splat(LN2_HI)));
     let (rh, rl) = fast_two_sum(a, (ae + tl) - k * L::splat(LN2_LO));
     let r2 = rh * rh;
     let w = one + rh;
     let we = (one - w) + rh;
     let p = w + (we + (rl + (r2 * horner2(rh, r2, &E) + rh * rl)));
-    let scale = (k + L::splat(SHIFTER))
-        .bits_sub(L::splat(SHIFTER))
-        .bits_add(1023)
-        .bits_shl(52);
+    let scale = q.bits_sub(L::splat(SHIFTER)).bits_add(1023).bits_shl(52);
     let zero = x.eq(L::splat(0.0)) & !x.bit_set(63);
     let r = L::select(zero, L::splat(0.0), p * scale);
     // Beyond the kernel: the library, per lane, on every path.

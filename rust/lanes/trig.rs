@@ -4,7 +4,12 @@
 //! # Method
 //!
 //! 1. **Quadrant.** `k = round(x * 2/pi)` (ties to even), `r = x - k pi/2`, `|r| <= pi/4`
-//!    (plus rounding); the quadrant `k mod 4` is read from the low bits of `k + 1.5 * 2^52`.
+//!    (plus rounding). `k` comes from `q = x * 2/pi + 1.5 * 2^52`, whose ulp is 1 (so the
+//!    addition rounds to the nearest integer, ties to even) and `k = q - 1.5 * 2^52` (exact);
+//!    the quadrant `k mod 4` is read from the low bits of `q`. Without SSE4.1 (the portable
+//!    baseline) `f64::round_ties_even` is a call of `rint`, and every call spills the
+//!    caller-saved XMM registers: 12 calls per RK4 step of the arm made the scalar twin 1.6
+//!    times slower than glibc (docs/SIMD.md).
 //! 2. **Cody-Waite reduction in double-double.** `pi/2 = P1 + P2 + P3 + P4` with `P1`, `P2`,
 //!    `P3` of 36 significant bits each (consecutive truncations of `pi/2`) and `P4` the rest
 //!    rounded to 53 bits (residual `2^-168`). For `|x| <= LIMIT = 2^17`, `|k| < 2^17`, so the
@@ -83,8 +88,10 @@ const C: [f64; 6] = [
 /// Sine and cosine of every lane (module doc: method, range, fallback).
 #[inline(always)]
 pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
-    let k = (x * L::splat(FRAC_2_PI)).round();
-    let q = k + L::splat(SHIFTER);
+    // k = round(x 2/pi), ties to even, by the shifter (module doc, step 1): no rounding
+    // instruction, and none of `rint`'s calls in the scalar twin.
+    let q = x * L::splat(FRAC_2_PI) + L::splat(SHIFTER);
+    let k = q - L::splat(SHIFTER);
     // Reduction: r = rh + rl = x - k pi/2.
     let y1 = x - k * L::splat(P1);
     let (s1, e1) = two_sum(y1, -(k * L::splat(P2)));
@@ -116,6 +123,53 @@ pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
         return (sin, cos);
     }
     (sin, cos)
+}
+
+/// Where lane code takes its sines and cosines from. A plant written once over [`Lane`] is
+/// generic over it: with [`Libm`] its `f64` instance is the library's scalar code as it was
+/// (the same calls, the same bits), with [`Kernel`] every path computes the same bits as the
+/// scalar twin (docs/SIMD.md: the scalar path adopts `Kernel` when the lane loop lands).
+pub trait TrigSource {
+    /// `(sin x, cos x)` of every lane.
+    fn sin_cos<L: Lane>(x: L) -> (L, L);
+    /// `cos(a + b)`, given `(sin a, cos a)` and `(sin b, cos b)`.
+    fn cos_sum<L: Lane>(a: L, b: L, sc_a: (L, L), sc_b: (L, L)) -> L;
+}
+
+/// The platform's libm, lane by lane; `cos(a + b)` of the rounded sum (the scalar code's
+/// formulas). Unused results are dropped by the optimizer (libm's functions are pure).
+pub struct Libm;
+
+impl TrigSource for Libm {
+    #[inline(always)]
+    fn sin_cos<L: Lane>(x: L) -> (L, L) {
+        let mut s = x.to_array();
+        let mut c = s;
+        for (si, ci) in s.as_mut().iter_mut().zip(c.as_mut()) {
+            (*si, *ci) = (si.sin(), ci.cos());
+        }
+        (L::from_array(s), L::from_array(c))
+    }
+    #[inline(always)]
+    fn cos_sum<L: Lane>(a: L, b: L, _sc_a: (L, L), _sc_b: (L, L)) -> L {
+        Self::sin_cos(a + b).1
+    }
+}
+
+/// The lane kernel [`sin_cos`]; `cos(a + b) = cos a cos b - sin a sin b` from the two
+/// `sin_cos` the caller has, not a third (the RK4 probe: 155 -> 116 ns per step in the scalar
+/// twin, 40 -> 32 ns per seed-step on AVX2; docs/SIMD.md).
+pub struct Kernel;
+
+impl TrigSource for Kernel {
+    #[inline(always)]
+    fn sin_cos<L: Lane>(x: L) -> (L, L) {
+        sin_cos(x)
+    }
+    #[inline(always)]
+    fn cos_sum<L: Lane>(_a: L, _b: L, (sa, ca): (L, L), (sb, cb): (L, L)) -> L {
+        ca * cb - sa * sb
+    }
 }
 
 /// `sin_cos` as a slice kernel.

@@ -8,6 +8,8 @@ use std::collections::BTreeMap;
 
 use super::{AccelJacobian, RigidArm, State};
 use crate::error::{check_positive, Error, Result};
+use crate::lanes::trig::{Libm, TrigSource};
+use crate::lanes::Lane;
 
 /// Parameters of eqs. 83-85. `g2` equals `q02` only by coincidence: they are separate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -77,15 +79,70 @@ impl Arm2 {
     /// Solves `M x = rhs` for the 2x2 mass matrix (Cramer's rule: a solve, not a stored inverse).
     #[inline]
     fn solve_mass(&self, q2: f64, rhs: &Vector2<f64>) -> Vector2<f64> {
-        let c2 = q2.cos();
-        let m11 = self.v + self.q01 + 2.0 * self.q02 * c2;
-        let m12 = self.q01 + self.q02 * c2;
-        let m22 = self.q01;
+        let [a, b] = Self::solve_entries(self.mass_entries(q2.cos()), [rhs[0], rhs[1]]);
+        Vector2::new(a, b)
+    }
+
+    // The arm's formulas, written once over `Lane` (issue 18): the `f64` methods of this file
+    // are their scalar instances, the lane loop runs them in 4 or 8 lanes.
+
+    /// `[M11, M12, M22]` (eq. 83) from `cos q2`.
+    #[inline(always)]
+    fn mass_entries<L: Lane>(&self, c2: L) -> [L; 3] {
+        let sp = L::splat;
+        [
+            sp(self.v) + sp(self.q01) + sp(2.0) * sp(self.q02) * c2,
+            sp(self.q01) + sp(self.q02) * c2,
+            sp(self.q01),
+        ]
+    }
+
+    /// `C(q, q')` row by row (eq. 84) from `sin q2`.
+    #[inline(always)]
+    fn coriolis_entries<L: Lane>(&self, s2: L, dq: [L; 2]) -> [[L; 2]; 2] {
+        let bs = L::splat(self.q02) * s2;
+        [
+            [-bs * dq[1], -bs * (dq[0] + dq[1])],
+            [bs * dq[0], L::splat(0.0)],
+        ]
+    }
+
+    /// `G(q)` (eq. 85) from `cos q1` and `cos(q1 + q2)`.
+    #[inline(always)]
+    fn gravity_entries<L: Lane>(&self, c1: L, c12: L) -> [L; 2] {
+        let (gg1, gg2) = (L::splat(self.g1 * self.g), L::splat(self.g2 * self.g));
+        [gg1 * c1 + gg2 * c12, gg2 * c12]
+    }
+
+    /// `M^-1 rhs` by Cramer's rule from `[M11, M12, M22]`.
+    #[inline(always)]
+    fn solve_entries<L: Lane>([m11, m12, m22]: [L; 3], rhs: [L; 2]) -> [L; 2] {
         let det = m11 * m22 - m12 * m12;
-        Vector2::new(
+        [
             (m22 * rhs[0] - m12 * rhs[1]) / det,
             (m11 * rhs[1] - m12 * rhs[0]) / det,
-        )
+        ]
+    }
+
+    /// `q'' = M^-1 (tau - C q' - G)` of every lane, the sines and cosines from `T`: with
+    /// [`Libm`] in one lane this is [`RigidArm::acceleration`] bit for bit (it is its body).
+    #[inline(always)]
+    pub fn acceleration_lanes<L: Lane, T: TrigSource>(
+        &self,
+        q: [L; 2],
+        dq: [L; 2],
+        tau: [L; 2],
+    ) -> [L; 2] {
+        let sc1 = T::sin_cos(q[0]);
+        let (s2, c2) = T::sin_cos(q[1]);
+        let c12 = T::cos_sum(q[0], q[1], sc1, (s2, c2));
+        let c = self.coriolis_entries(s2, dq);
+        let g = self.gravity_entries(sc1.1, c12);
+        let rhs = [
+            tau[0] - (c[0][0] * dq[0] + c[0][1] * dq[1]) - g[0],
+            tau[1] - (c[1][0] * dq[0] + c[1][1] * dq[1]) - g[1],
+        ];
+        Self::solve_entries(self.mass_entries(c2), rhs)
     }
 
     /// `M^-1 X` column by column.
@@ -107,24 +164,20 @@ impl RigidArm<2> for Arm2 {
 
     #[inline]
     fn mass_matrix(&self, q: &Vector2<f64>) -> Matrix2<f64> {
-        let c2 = q[1].cos();
-        let m12 = self.q01 + self.q02 * c2;
-        Matrix2::new(self.v + self.q01 + 2.0 * self.q02 * c2, m12, m12, self.q01)
+        let [m11, m12, m22] = self.mass_entries(q[1].cos());
+        Matrix2::new(m11, m12, m12, m22)
     }
 
     #[inline]
     fn coriolis(&self, q: &Vector2<f64>, dq: &Vector2<f64>) -> Matrix2<f64> {
-        let bs = self.q02 * q[1].sin();
-        Matrix2::new(-bs * dq[1], -bs * (dq[0] + dq[1]), bs * dq[0], 0.0)
+        let [[c11, c12], [c21, c22]] = self.coriolis_entries(q[1].sin(), [dq[0], dq[1]]);
+        Matrix2::new(c11, c12, c21, c22)
     }
 
     #[inline]
     fn gravity(&self, q: &Vector2<f64>) -> Vector2<f64> {
-        let c12 = (q[0] + q[1]).cos();
-        Vector2::new(
-            self.g1 * self.g * q[0].cos() + self.g2 * self.g * c12,
-            self.g2 * self.g * c12,
-        )
+        let [g1, g2] = self.gravity_entries(q[0].cos(), (q[0] + q[1]).cos());
+        Vector2::new(g1, g2)
     }
 
     fn potential(&self, q: &Vector2<f64>) -> f64 {
@@ -133,9 +186,12 @@ impl RigidArm<2> for Arm2 {
 
     #[inline]
     fn acceleration(&self, s: &State<2>, tau: &Vector2<f64>) -> Vector2<f64> {
-        let rhs =
-            tau - RigidArm::coriolis(self, &s.q, &s.dq) * s.dq - RigidArm::gravity(self, &s.q);
-        self.solve_mass(s.q[1], &rhs)
+        let [a, b] = self.acceleration_lanes::<f64, Libm>(
+            [s.q[0], s.q[1]],
+            [s.dq[0], s.dq[1]],
+            [tau[0], tau[1]],
+        );
+        Vector2::new(a, b)
     }
 
     /// Analytic Jacobians: `d q''/d q_k = M^-1 (-dM/dq_k q'' - d(C q')/dq_k - dG/dq_k)`,
@@ -192,5 +248,116 @@ impl RigidArm<2> for Arm2 {
         }
         let [v, q01, q02, g, g1, g2] = values;
         Arm2::new(v, q01, q02, g, g1, g2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::testing::vector_paths_here;
+    use crate::lanes::trig::Kernel;
+    use crate::lanes::{run_on, LaneTask, Path};
+    use rand::{Rng, SeedableRng};
+    use std::marker::PhantomData;
+
+    /// `[q1, q2, q1', q2', tau1, tau2]` over a wide range (several turns, fast, large torques).
+    fn states(n: usize) -> Vec<[f64; 6]> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
+        let scale = [20.0, 20.0, 10.0, 10.0, 200.0, 200.0];
+        (0..n)
+            .map(|_| std::array::from_fn(|j| scale[j] * (rng.random::<f64>() - 0.5)))
+            .collect()
+    }
+
+    /// `acceleration_lanes::<L, T>` of every state, lane group by lane group.
+    struct Accel<'a, T> {
+        arm: &'a Arm2,
+        states: &'a [[f64; 6]],
+        source: PhantomData<T>,
+    }
+
+    impl<T: TrigSource> LaneTask for Accel<'_, T> {
+        type Output = Vec<[f64; 2]>;
+        fn run<L: Lane>(self) -> Vec<[f64; 2]> {
+            let mut out = Vec::with_capacity(self.states.len());
+            for group in self.states.chunks_exact(L::LANES) {
+                let lane = |j: usize| {
+                    let mut a = L::splat(0.0).to_array();
+                    for (v, s) in a.as_mut().iter_mut().zip(group) {
+                        *v = s[j];
+                    }
+                    L::from_array(a)
+                };
+                let [a, b] = self.arm.acceleration_lanes::<L, T>(
+                    [lane(0), lane(1)],
+                    [lane(2), lane(3)],
+                    [lane(4), lane(5)],
+                );
+                let (a, b) = (a.to_array(), b.to_array());
+                out.extend(a.as_ref().iter().zip(b.as_ref()).map(|(x, y)| [*x, *y]));
+            }
+            out
+        }
+    }
+
+    fn accel<T: TrigSource>(path: Path, arm: &Arm2, states: &[[f64; 6]]) -> Vec<[f64; 2]> {
+        run_on(
+            path,
+            Accel::<T> {
+                arm,
+                states,
+                source: PhantomData,
+            },
+        )
+    }
+
+    fn bits(v: &[[f64; 2]]) -> Vec<[u64; 2]> {
+        v.iter().map(|a| a.map(f64::to_bits)).collect()
+    }
+
+    /// With `Libm`, every path gives the library's scalar `q''` bit for bit (the scalar
+    /// instance is its body; the lanes call the same libm); with `Kernel`, every vector path
+    /// gives the kernel's scalar twin bit for bit, and the twin is within 1e-12 of the library.
+    #[test]
+    fn lane_acceleration_matches_the_scalar_arm() {
+        let arm = Arm2::default();
+        let states = states(4096);
+        let library: Vec<[f64; 2]> = states
+            .iter()
+            .map(|s| {
+                let st = State {
+                    q: Vector2::new(s[0], s[1]),
+                    dq: Vector2::new(s[2], s[3]),
+                };
+                let a = arm.acceleration(&st, &Vector2::new(s[4], s[5]));
+                [a[0], a[1]]
+            })
+            .collect();
+        assert_eq!(
+            bits(&accel::<Libm>(Path::Scalar, &arm, &states)),
+            bits(&library)
+        );
+        let twin = accel::<Kernel>(Path::Scalar, &arm, &states);
+        for (k, l) in twin.iter().zip(&library) {
+            for j in 0..2 {
+                let err = (k[j] - l[j]).abs();
+                assert!(
+                    err <= 1e-12 * l[j].abs().max(1.0),
+                    "kernel {k:?} against libm {l:?}"
+                );
+            }
+        }
+        for path in vector_paths_here("Arm2::acceleration_lanes") {
+            assert_eq!(
+                bits(&accel::<Libm>(path, &arm, &states)),
+                bits(&library),
+                "{path:?}, libm"
+            );
+            assert_eq!(
+                bits(&accel::<Kernel>(path, &arm, &states)),
+                bits(&twin),
+                "{path:?}, kernel"
+            );
+        }
     }
 }
