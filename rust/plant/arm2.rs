@@ -6,7 +6,7 @@ use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::{AccelJacobian, RigidArm, State};
+use super::{AccelJacobian, LaneArm, RigidArm, State};
 use crate::error::{check_positive, Error, Result};
 use crate::lanes::trig::{Libm, TrigSource};
 use crate::lanes::Lane;
@@ -124,10 +124,19 @@ impl Arm2 {
         ]
     }
 
-    /// `q'' = M^-1 (tau - C q' - G)` of every lane, the sines and cosines from `T`: with
-    /// [`Libm`] in one lane this is [`RigidArm::acceleration`] bit for bit (it is its body).
+    /// `M^-1 X` column by column.
+    #[inline]
+    fn solve_mass_matrix(&self, q2: f64, x: &Matrix2<f64>) -> Matrix2<f64> {
+        let c0 = self.solve_mass(q2, &x.column(0).into_owned());
+        let c1 = self.solve_mass(q2, &x.column(1).into_owned());
+        Matrix2::from_columns(&[c0, c1])
+    }
+}
+
+impl LaneArm<2> for Arm2 {
+    /// With [`Libm`] in one lane this is [`RigidArm::acceleration`] bit for bit (it is its body).
     #[inline(always)]
-    pub fn acceleration_lanes<L: Lane, T: TrigSource>(
+    fn acceleration_lanes<L: Lane, T: TrigSource>(
         &self,
         q: [L; 2],
         dq: [L; 2],
@@ -143,14 +152,6 @@ impl Arm2 {
             tau[1] - (c[1][0] * dq[0] + c[1][1] * dq[1]) - g[1],
         ];
         Self::solve_entries(self.mass_entries(c2), rhs)
-    }
-
-    /// `M^-1 X` column by column.
-    #[inline]
-    fn solve_mass_matrix(&self, q2: f64, x: &Matrix2<f64>) -> Matrix2<f64> {
-        let c0 = self.solve_mass(q2, &x.column(0).into_owned());
-        let c1 = self.solve_mass(q2, &x.column(1).into_owned());
-        Matrix2::from_columns(&[c0, c1])
     }
 }
 

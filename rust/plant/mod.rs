@@ -15,11 +15,13 @@
 mod arm2;
 pub mod flexible;
 pub mod hydraulic;
+pub mod lane_rk4;
 mod pendulums;
 
 pub use arm2::Arm2;
 pub use flexible::{FlexModel, FlexibleBase, FlexibleJointArm};
 pub use hydraulic::{HydraulicArm, HydraulicBase, HydraulicModel};
+pub use lane_rk4::{rk4_lanes, LaneArm, LaneState};
 pub use pendulums::Pendulums;
 
 use nalgebra::{SMatrix, SVector};

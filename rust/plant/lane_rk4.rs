@@ -1,0 +1,181 @@
+//! A rigid arm's RK4 step over [`Lane`]s (issue 18, docs/SIMD.md): the closed loop of 4 or 8
+//! seeds at once integrates each lane's arm with it. With [`Libm`] in one lane it is
+//! [`rk4`](super::rk4) of the arm bit for bit (the same operations, entry by entry, in the same
+//! order; tested below), so the scalar path can take it over when it adopts the lane kernel.
+
+use super::RigidArm;
+use crate::lanes::trig::TrigSource;
+use crate::lanes::Lane;
+
+#[cfg(doc)]
+use crate::lanes::trig::Libm;
+
+/// A rigid arm whose `q''` is written once over [`Lane`], generic over where its sines and
+/// cosines come from; its `f64` instance with [`Libm`] must be [`RigidArm::acceleration`].
+pub trait LaneArm<const N: usize>: RigidArm<N> {
+    /// `q'' = M^-1 (tau - C q' - G)` of every lane.
+    fn acceleration_lanes<L: Lane, T: TrigSource>(
+        &self,
+        q: [L; N],
+        dq: [L; N],
+        tau: [L; N],
+    ) -> [L; N];
+}
+
+/// `[q, q']` of every lane.
+pub type LaneState<L, const N: usize> = [[L; N]; 2];
+
+/// `s' = [q', q'']`.
+#[inline(always)]
+fn derivative<A: LaneArm<N>, L: Lane, T: TrigSource, const N: usize>(
+    arm: &A,
+    s: &LaneState<L, N>,
+    tau: &[L; N],
+) -> LaneState<L, N> {
+    [s[1], arm.acceleration_lanes::<L, T>(s[0], s[1], *tau)]
+}
+
+/// `x + c k`, entry by entry.
+#[inline(always)]
+fn axpy<L: Lane, const N: usize>(
+    x: &LaneState<L, N>,
+    k: &LaneState<L, N>,
+    c: f64,
+) -> LaneState<L, N> {
+    let c = L::splat(c);
+    std::array::from_fn(|b| std::array::from_fn(|i| x[b][i] + k[b][i] * c))
+}
+
+/// Classical fourth-order Runge-Kutta of every lane's arm over `dt` in `substeps` equal steps,
+/// torque held: `rk4` of rust/plant/mod.rs, lane by lane. The caller guarantees `dt > 0` and
+/// `substeps >= 1`.
+#[inline(always)]
+pub fn rk4_lanes<A: LaneArm<N>, L: Lane, T: TrigSource, const N: usize>(
+    arm: &A,
+    s: &LaneState<L, N>,
+    tau: &[L; N],
+    dt: f64,
+    substeps: usize,
+) -> LaneState<L, N> {
+    let h = dt / substeps as f64;
+    let mut x = *s;
+    for _ in 0..substeps {
+        let k1 = derivative::<A, L, T, N>(arm, &x, tau);
+        let k2 = derivative::<A, L, T, N>(arm, &axpy(&x, &k1, 0.5 * h), tau);
+        let k3 = derivative::<A, L, T, N>(arm, &axpy(&x, &k2, 0.5 * h), tau);
+        let k4 = derivative::<A, L, T, N>(arm, &axpy(&x, &k3, h), tau);
+        let w = L::splat(h / 6.0);
+        let two = L::splat(2.0);
+        for b in 0..2 {
+            for i in 0..N {
+                x[b][i] = x[b][i] + (k1[b][i] + (k2[b][i] + k3[b][i]) * two + k4[b][i]) * w;
+            }
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::testing::vector_paths_here;
+    use crate::lanes::trig::{Kernel, Libm};
+    use crate::lanes::{run_on, LaneTask, Path};
+    use crate::plant::{Arm2, FullState, Plant};
+    use nalgebra::{SMatrix, Vector2};
+    use rand::{Rng, SeedableRng};
+    use std::marker::PhantomData;
+
+    /// `[q1, q2, q1', q2', tau1, tau2]`, wide (several turns, fast, large torques).
+    fn inputs(n: usize) -> Vec<[f64; 6]> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let scale = [20.0, 20.0, 10.0, 10.0, 200.0, 200.0];
+        (0..n)
+            .map(|_| std::array::from_fn(|j| scale[j] * (rng.random::<f64>() - 0.5)))
+            .collect()
+    }
+
+    /// One `rk4_lanes` step of every input, lane group by lane group: `[q1, q2, q1', q2']`.
+    struct Step<'a, T> {
+        inputs: &'a [[f64; 6]],
+        dt: f64,
+        substeps: usize,
+        source: PhantomData<T>,
+    }
+
+    impl<T: TrigSource> LaneTask for Step<'_, T> {
+        type Output = Vec<[f64; 4]>;
+        fn run<L: Lane>(self) -> Vec<[f64; 4]> {
+            let arm = Arm2::default();
+            let mut out = Vec::with_capacity(self.inputs.len());
+            for group in self.inputs.chunks_exact(L::LANES) {
+                let lane = |j: usize| {
+                    let mut a = L::splat(0.0).to_array();
+                    for (v, s) in a.as_mut().iter_mut().zip(group) {
+                        *v = s[j];
+                    }
+                    L::from_array(a)
+                };
+                let s = [[lane(0), lane(1)], [lane(2), lane(3)]];
+                let x = rk4_lanes::<Arm2, L, T, 2>(
+                    &arm,
+                    &s,
+                    &[lane(4), lane(5)],
+                    self.dt,
+                    self.substeps,
+                );
+                let x = x.map(|b| b.map(|v| v.to_array()));
+                for i in 0..L::LANES {
+                    out.push([
+                        x[0][0].as_ref()[i],
+                        x[0][1].as_ref()[i],
+                        x[1][0].as_ref()[i],
+                        x[1][1].as_ref()[i],
+                    ]);
+                }
+            }
+            out
+        }
+    }
+
+    fn step<T: TrigSource>(path: Path, inputs: &[[f64; 6]], substeps: usize) -> Vec<[u64; 4]> {
+        let task = Step::<T> {
+            inputs,
+            dt: 0.01,
+            substeps,
+            source: PhantomData,
+        };
+        run_on(path, task)
+            .iter()
+            .map(|a| a.map(f64::to_bits))
+            .collect()
+    }
+
+    /// With `Libm`, every path gives the library's `Plant::step` of the arm bit for bit; with
+    /// `Kernel`, every vector path gives its scalar twin bit for bit.
+    #[test]
+    fn lane_step_is_the_library_step() {
+        let arm = Arm2::default();
+        let inputs = inputs(2048);
+        for substeps in [1, 3] {
+            let library: Vec<[u64; 4]> = inputs
+                .iter()
+                .map(|s| {
+                    let x: FullState<2, 2> = SMatrix::from_columns(&[
+                        Vector2::new(s[0], s[1]),
+                        Vector2::new(s[2], s[3]),
+                    ]);
+                    let y = arm.step(&x, &Vector2::new(s[4], s[5]), 0.01, substeps);
+                    [y[(0, 0)], y[(1, 0)], y[(0, 1)], y[(1, 1)]].map(f64::to_bits)
+                })
+                .collect();
+            assert_eq!(step::<Libm>(Path::Scalar, &inputs, substeps), library);
+            let twin = step::<Kernel>(Path::Scalar, &inputs, substeps);
+            assert_ne!(twin, library, "the kernel's bits are not libm's");
+            for path in vector_paths_here("rk4_lanes") {
+                assert_eq!(step::<Libm>(path, &inputs, substeps), library, "{path:?}");
+                assert_eq!(step::<Kernel>(path, &inputs, substeps), twin, "{path:?}");
+            }
+        }
+    }
+}
