@@ -1,6 +1,7 @@
 //! Feasibility probe for issue 18 (docs/SIMD.md): one RK4 step (`Ts` = 0.01 s, one substep) of
-//! the paper's 2-DOF arm for four (AVX2) or eight (AVX-512) seeds at once, against the library's scalar `Plant::step` (glibc `sin`/`cos`). Prints
-//! nanoseconds per seed-step and the ratios; no result of the library depends on it.
+//! the paper's 2-DOF arm for four (AVX2) or eight (AVX-512) seeds at once, against the
+//! library's scalar `Plant::step` (glibc `sin`/`cos`). Prints nanoseconds per seed-step and the
+//! ratios; no result of the library depends on it.
 //!
 //! The step is the library's `rk4_lanes` (rust/plant/lane_rk4.rs) of `Arm2`'s
 //! `acceleration_lanes`, whose `f64` instance with `Libm` is the library's scalar
@@ -53,7 +54,7 @@ fn torque<L: Lane>(s: &LaneState<L, 2>, k: usize) -> [L; 2] {
 /// lane's final state.
 struct Run<T> {
     per_lane: usize,
-    trig: std::marker::PhantomData<T>,
+    trig: PhantomData<T>,
 }
 
 impl<T: TrigSource> LaneTask for Run<T> {
@@ -80,13 +81,13 @@ impl<T: TrigSource> LaneTask for Run<T> {
     }
 }
 
-/// The library's scalar plant step with the same torque, one seed after another; the seconds
-/// and the last seed's final state `[q1, q2, q1', q2']`.
-fn library(steps: usize, lanes: usize) -> (f64, [f64; 4]) {
+/// The library's scalar plant step with the same torque, for the seeds `first..first + lanes`
+/// one after another; the seconds and the last seed's final state `[q1, q2, q1', q2']`.
+fn library(steps: usize, first: usize, lanes: usize) -> (f64, [f64; 4]) {
     let arm = Arm2::default();
     let t0 = Instant::now();
     let mut last = [0.0; 4];
-    for i in 0..lanes {
+    for i in first..first + lanes {
         let mut s = SMatrix::<f64, 2, 2>::from_columns(&[
             Vector2::new(0.1 * i as f64, 0.0),
             Vector2::zeros(),
@@ -121,18 +122,25 @@ fn check() {
 }
 
 fn check_source<T: TrigSource>(name: &str, exact: bool) {
-    let (_, lib) = library(500, 1);
     for path in Path::ALL {
+        if !path.available() {
+            println!(
+                "note: this CPU has no {}, its path is not checked",
+                path.name()
+            );
+            continue;
+        }
         let (_, lanes) = run_on(path, run::<T>(500));
-        let err = (0..4)
-            .map(|j| (lanes[0][j] - lib[j]).abs())
-            .fold(0.0, f64::max);
-        let scale = lib.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        let bound = if exact { 0.0 } else { 1e-12 * scale };
-        assert!(
-            err <= bound,
-            "{path:?} ({name}): {err:e} off the library's arm"
-        );
+        for (i, lane) in lanes.iter().enumerate() {
+            let (_, lib) = library(500, i, 1);
+            let err = (0..4).map(|j| (lane[j] - lib[j]).abs()).fold(0.0, f64::max);
+            let scale = lib.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let bound = if exact { 0.0 } else { 1e-12 * scale };
+            assert!(
+                err <= bound,
+                "{path:?} ({name}), lane {i}: {err:e} off the library's arm"
+            );
+        }
     }
 }
 
@@ -166,7 +174,7 @@ fn main() {
             .trim()
     );
     for n in 1..=3 {
-        let lib = library(steps, 4).0 / steps as f64 * 1e9;
+        let lib = library(steps, 0, 4).0 / steps as f64 * 1e9;
         println!("pass {n}: library Plant::step {lib:.1} ns per seed-step");
         println!("  libm per lane{}", pass::<Libm>(steps, lib));
         println!(

@@ -182,6 +182,22 @@ pub trait Lane:
 /// The sign bit of an `f64` pattern.
 pub(crate) const SIGN_BIT: u64 = 1 << 63;
 
+/// `1.5 * 2^52`. For `|t| < 2^51`, `t + SHIFTER` lies in `[2^52, 2^53)`, where the ulp is 1, so
+/// the addition rounds `t` to the nearest integer, ties to even (`SHIFTER` is even), and the
+/// sum holds that integer in its low mantissa bits.
+pub(crate) const SHIFTER: f64 = 6755399441055744.0;
+
+/// `(q, k)` with `k = round_ties_even(t)` and `q = k + SHIFTER` (its low bits: `k` modulo a
+/// power of two), for `|t| < 2^51`, by two additions: no rounding instruction, and none of
+/// the `rint` calls that `f64::round_ties_even` makes without SSE4.1 (the portable baseline).
+/// Where `t` rounds to zero from below, `k` is `+0` (`round_ties_even` gives `-0`). Beyond
+/// `2^51` the result is meaningless; the kernels recompute such lanes by libm.
+#[inline(always)]
+pub(crate) fn round_by_shifter<L: Lane>(t: L) -> (L, L) {
+    let q = t + L::splat(SHIFTER);
+    (q, q - L::splat(SHIFTER))
+}
+
 /// Which implementation of the lane kernels runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Path {
@@ -302,6 +318,38 @@ pub(crate) mod testing;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `round_by_shifter` is `round_ties_even` over its range (ties both ways, small negatives,
+    /// +-0, the range's ends, random values), and `q`'s low bits are `k` modulo 4.
+    #[test]
+    fn shifter_rounds_ties_to_even() {
+        use rand::{Rng, SeedableRng};
+        let mut t: Vec<f64> = vec![0.0, -0.0, 1e-300, -1e-300, 0.49999999999999994, -0.5];
+        for n in -1000..1000 {
+            let n = f64::from(n);
+            t.extend([n, n + 0.5, n - 0.5, n + 0.25, n + 0.75]);
+            t.extend([n + 0.5, n - 0.5].map(|v: f64| f64::from_bits(v.to_bits() + 1)));
+        }
+        let top = 2f64.powi(51);
+        for v in [top - 0.5, top - 1.0, top - 1.5, 2f64.powi(50) + 0.5] {
+            t.extend([v, -v]);
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(51);
+        for _ in 0..100_000 {
+            let e = rng.random_range(-60.0..50.9);
+            t.push(rng.random_range(-1.0..1.0) * 2f64.powf(e));
+        }
+        for &v in &t {
+            let (q, k) = round_by_shifter(v);
+            assert!(
+                k == v.round_ties_even(),
+                "{v:e}: {k} against {}",
+                v.round_ties_even()
+            );
+            let low = (q.to_bits() & 3) as i64;
+            assert_eq!(low, (k as i64).rem_euclid(4), "{v:e}");
+        }
+    }
 
     /// The number of results per lane of [`Ops`].
     const OPS: usize = 24;

@@ -12,7 +12,7 @@
 //!    polynomial here). `ln x = e LN2_HI + ln m + e LN2_LO` with `LN2_HI` of 42 bits (`e LN2_HI`
 //!    exact), summed error-free into `lh + ll`.
 //! 2. **`t = y ln x`** in double-double (Dekker's product, no FMA).
-//! 3. **exp with table-free reduction.** `k = round(th / ln 2)` (by the shifter, as in `trig`),
+//! 3. **exp with table-free reduction.** `k = round(th / ln 2)` (by `lanes::round_by_shifter`),
 //!    `r = th - k LN2_HI - k LN2_LO + tl` (the first difference error-free), `|r| <= ln2/2`;
 //!    `e^r = 1 + r + r^2 E(r)` with `E` the minimax polynomial of degree 10 (the same script;
 //!    relative error `2^-60.3`), the sum
@@ -29,7 +29,10 @@
 //! kernel's range, the same on every path.
 
 use super::dd::{fast_two_sum, horner2, two_prod, two_sum};
-use super::{fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel};
+use super::{
+    fallback, map_slice, round_by_shifter, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel,
+    SHIFTER,
+};
 use crate::error::Result;
 use crate::linear::binary::MANTISSA;
 
@@ -42,7 +45,6 @@ const LN2_HI: f64 = 0.6931471805598903;
 const LN2_LO: f64 = 5.497923018708371e-14;
 const INV_LN2: f64 = std::f64::consts::LOG2_E;
 const SQRT2: f64 = std::f64::consts::SQRT_2;
-const SHIFTER: f64 = 6755399441055744.0;
 /// `2^52` plus the exponent bias: `from_bits(E | bits(2^52)) - BIASED` is the exponent `E - 1023`.
 const TWO52: f64 = 4503599627370496.0;
 const ONE_BITS: u64 = 0x3ff0_0000_0000_0000;
@@ -103,9 +105,8 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     let (th, te) = two_prod(yl, lh);
     let (th, tl) = fast_two_sum(th, te + yl * ll);
     // e^t = 2^k e^r.
-    // k = round(th / ln 2), ties to even, by the shifter (as in `trig`): no `rint` call.
-    let q = th * L::splat(INV_LN2) + L::splat(SHIFTER);
-    let k = q - L::splat(SHIFTER);
+    // k = round(th / ln 2), ties to even.
+    let (q, k) = round_by_shifter(th * L::splat(INV_LN2));
     let (a, ae) = two_sum(th, -(k * L::splat(LN2_HI)));
     let (rh, rl) = fast_two_sum(a, (ae + tl) - k * L::splat(LN2_LO));
     let r2 = rh * rh;

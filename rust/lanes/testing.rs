@@ -1,10 +1,10 @@
-//! Test inputs and the path comparison shared by the lane kernels' tests.
+//! Test inputs and the path comparison shared by the lane kernels' tests and the lane plants'.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::trig::SIN_COS_LIMIT;
-use super::Path;
+use super::{Lane, Path};
 
 /// The spacing of the doubles at `|v|` (the distance to the next larger magnitude).
 pub fn ulp(v: f64) -> f64 {
@@ -179,4 +179,55 @@ pub fn assert_paths_agree<const M: usize>(
             );
         }
     }
+}
+
+/// `n` rigid-arm inputs `[q1, q2, q1', q2', tau1, tau2]` for the lane forms of the plants: wide
+/// (several turns, fast, large torques), then every 97th replaced by a special one (+-0, NaN,
+/// infinities, an angle beyond the trigonometric kernel's range), so that lane groups mix them
+/// with ordinary lanes.
+pub fn arm_inputs(n: usize, seed: u64) -> Vec<[f64; 6]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let scale = [20.0, 20.0, 10.0, 10.0, 200.0, 200.0];
+    let specials = [
+        [0.0, -0.0, -0.0, 0.0, -0.0, 0.0],
+        [f64::NAN, 0.3, 0.1, 0.0, 1.0, 2.0],
+        [0.2, 0.3, f64::INFINITY, 0.0, 1.0, 2.0],
+        [0.2, -0.3, 0.1, 0.0, f64::NEG_INFINITY, 2.0],
+        [2.5e5, -0.3, 0.1, 0.2, 1.0, 2.0],
+        [0.7, -3e5, 0.1, 0.2, 1.0, 2.0],
+    ];
+    (0..n)
+        .map(|i| {
+            if i % 97 == 5 {
+                specials[(i / 97) % specials.len()]
+            } else {
+                std::array::from_fn(|j| scale[j] * (rng.random::<f64>() - 0.5))
+            }
+        })
+        .collect()
+}
+
+/// Column `j` of a lane group of `L::LANES` rows as a lane.
+pub fn lane_of<L: Lane, const M: usize>(group: &[[f64; M]], j: usize) -> L {
+    let mut a = L::splat(0.0).to_array();
+    for (v, row) in a.as_mut().iter_mut().zip(group) {
+        *v = row[j];
+    }
+    L::from_array(a)
+}
+
+/// The bit patterns of `v`, every NaN as the canonical one (x86 leaves a NaN result's payload
+/// to the operand order, so paths agree on NaN only as NaN: docs/SIMD.md).
+pub fn bits_nan_as_nan<const M: usize>(v: &[[f64; M]]) -> Vec<[u64; M]> {
+    v.iter()
+        .map(|a| {
+            a.map(|x| {
+                if x.is_nan() {
+                    f64::NAN.to_bits()
+                } else {
+                    x.to_bits()
+                }
+            })
+        })
+        .collect()
 }

@@ -4,12 +4,11 @@
 //! # Method
 //!
 //! 1. **Quadrant.** `k = round(x * 2/pi)` (ties to even), `r = x - k pi/2`, `|r| <= pi/4`
-//!    (plus rounding). `k` comes from `q = x * 2/pi + 1.5 * 2^52`, whose ulp is 1 (so the
-//!    addition rounds to the nearest integer, ties to even) and `k = q - 1.5 * 2^52` (exact);
-//!    the quadrant `k mod 4` is read from the low bits of `q`. Without SSE4.1 (the portable
-//!    baseline) `f64::round_ties_even` is a call of `rint`, and every call spills the
-//!    caller-saved XMM registers: 12 calls per RK4 step of the arm made the scalar twin 1.6
-//!    times slower than glibc (docs/SIMD.md).
+//!    (plus rounding), by `lanes::round_by_shifter`: `q = x * 2/pi + 1.5 * 2^52` (whose ulp is 1,
+//!    so the addition rounds to the nearest integer, ties to even) and `k = q - 1.5 * 2^52`
+//!    (exact); the quadrant `k mod 4` is read from the low bits of `q`. (It replaced
+//!    `round_ties_even`, which without SSE4.1 is a call of `rint`: the same bits, and in the
+//!    arm's step the same speed, docs/SIMD.md.)
 //! 2. **Cody-Waite reduction in double-double.** `pi/2 = P1 + P2 + P3 + P4` with `P1`, `P2`,
 //!    `P3` of 36 significant bits each (consecutive truncations of `pi/2`) and `P4` the rest
 //!    rounded to 53 bits (residual `2^-168`). For `|x| <= LIMIT = 2^17`, `|k| < 2^17`, so the
@@ -48,7 +47,8 @@
 
 use super::dd::{fast_two_sum, horner2, two_sum};
 use super::{
-    fallback, map_slice, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel, SIGN_BIT,
+    fallback, map_slice, round_by_shifter, try_run_on, Lane, LaneMask, LaneTask, Path, SliceKernel,
+    SIGN_BIT,
 };
 use crate::error::Result;
 
@@ -56,8 +56,6 @@ use crate::error::Result;
 pub const SIN_COS_LIMIT: f64 = 131072.0;
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
-/// `1.5 * 2^52`: `k + SHIFTER` holds the integer `k` in its low mantissa bits.
-const SHIFTER: f64 = 6755399441055744.0;
 /// `pi/2` in four parts (mpmath, 400 bits): 36 + 36 + 36 bits, then the rest to 53 bits.
 const P1: f64 = 1.5707963267923333;
 const P2: f64 = 2.5633441515839558e-12;
@@ -88,10 +86,8 @@ const C: [f64; 6] = [
 /// Sine and cosine of every lane (module doc: method, range, fallback).
 #[inline(always)]
 pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
-    // k = round(x 2/pi), ties to even, by the shifter (module doc, step 1): no rounding
-    // instruction, and none of `rint`'s calls in the scalar twin.
-    let q = x * L::splat(FRAC_2_PI) + L::splat(SHIFTER);
-    let k = q - L::splat(SHIFTER);
+    // k = round(x 2/pi), ties to even (module doc, step 1).
+    let (q, k) = round_by_shifter(x * L::splat(FRAC_2_PI));
     // Reduction: r = rh + rl = x - k pi/2.
     let y1 = x - k * L::splat(P1);
     let (s1, e1) = two_sum(y1, -(k * L::splat(P2)));
@@ -157,8 +153,8 @@ impl TrigSource for Libm {
 }
 
 /// The lane kernel [`sin_cos`]; `cos(a + b) = cos a cos b - sin a sin b` from the two
-/// `sin_cos` the caller has, not a third (the RK4 probe: 155 -> 116 ns per step in the scalar
-/// twin, 40 -> 32 ns per seed-step on AVX2; docs/SIMD.md).
+/// `sin_cos` the caller has, not a third (the RK4 probe: 150-154 -> 122-124 ns per step in the
+/// scalar twin, 40-41 -> 33 ns per seed-step on AVX2; docs/SIMD.md).
 pub struct Kernel;
 
 impl TrigSource for Kernel {

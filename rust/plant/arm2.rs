@@ -97,7 +97,9 @@ impl Arm2 {
         ]
     }
 
-    /// `C(q, q')` row by row (eq. 84) from `sin q2`.
+    /// `C(q, q')` row by row (eq. 84) from `sin q2`. The zero entry stays a multiplied zero
+    /// in `C q'` (`0 * q2'` is NaN for an infinite `q2'`, as in the nalgebra product it
+    /// replaces): dropping it would change the bits of a diverging run.
     #[inline(always)]
     fn coriolis_entries<L: Lane>(&self, s2: L, dq: [L; 2]) -> [[L; 2]; 2] {
         let bs = L::splat(self.q02) * s2;
@@ -255,40 +257,24 @@ impl RigidArm<2> for Arm2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::testing::vector_paths_here;
+    use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
     use crate::lanes::trig::Kernel;
     use crate::lanes::{run_on, LaneTask, Path};
-    use rand::{Rng, SeedableRng};
     use std::marker::PhantomData;
 
-    /// `[q1, q2, q1', q2', tau1, tau2]` over a wide range (several turns, fast, large torques).
-    fn states(n: usize) -> Vec<[f64; 6]> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
-        let scale = [20.0, 20.0, 10.0, 10.0, 200.0, 200.0];
-        (0..n)
-            .map(|_| std::array::from_fn(|j| scale[j] * (rng.random::<f64>() - 0.5)))
-            .collect()
-    }
-
-    /// `acceleration_lanes::<L, T>` of every state, lane group by lane group.
+    /// `acceleration_lanes::<L, T>` of every input, lane group by lane group.
     struct Accel<'a, T> {
         arm: &'a Arm2,
-        states: &'a [[f64; 6]],
+        inputs: &'a [[f64; 6]],
         source: PhantomData<T>,
     }
 
     impl<T: TrigSource> LaneTask for Accel<'_, T> {
         type Output = Vec<[f64; 2]>;
         fn run<L: Lane>(self) -> Vec<[f64; 2]> {
-            let mut out = Vec::with_capacity(self.states.len());
-            for group in self.states.chunks_exact(L::LANES) {
-                let lane = |j: usize| {
-                    let mut a = L::splat(0.0).to_array();
-                    for (v, s) in a.as_mut().iter_mut().zip(group) {
-                        *v = s[j];
-                    }
-                    L::from_array(a)
-                };
+            let mut out = Vec::with_capacity(self.inputs.len());
+            for group in self.inputs.chunks_exact(L::LANES) {
+                let lane = |j| lane_of::<L, 6>(group, j);
                 let [a, b] = self.arm.acceleration_lanes::<L, T>(
                     [lane(0), lane(1)],
                     [lane(2), lane(3)],
@@ -301,62 +287,63 @@ mod tests {
         }
     }
 
-    fn accel<T: TrigSource>(path: Path, arm: &Arm2, states: &[[f64; 6]]) -> Vec<[f64; 2]> {
-        run_on(
-            path,
-            Accel::<T> {
-                arm,
-                states,
-                source: PhantomData,
-            },
-        )
+    fn accel<T: TrigSource>(path: Path, arm: &Arm2, inputs: &[[f64; 6]]) -> Vec<[f64; 2]> {
+        let task = Accel::<T> {
+            arm,
+            inputs,
+            source: PhantomData,
+        };
+        run_on(path, task)
     }
 
-    fn bits(v: &[[f64; 2]]) -> Vec<[u64; 2]> {
-        v.iter().map(|a| a.map(f64::to_bits)).collect()
+    /// `q''` as the scalar arm computed it before its formulas were written over `Lane`
+    /// (nalgebra's products and the Cramer solve): the reference of the bit identity.
+    fn nalgebra_acceleration(arm: &Arm2, s: &[f64; 6]) -> [f64; 2] {
+        let (q, dq) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
+        let tau = Vector2::new(s[4], s[5]);
+        let rhs = tau - RigidArm::coriolis(arm, &q, &dq) * dq - RigidArm::gravity(arm, &q);
+        let a = arm.solve_mass(s[1], &rhs);
+        [a[0], a[1]]
     }
 
-    /// With `Libm`, every path gives the library's scalar `q''` bit for bit (the scalar
-    /// instance is its body; the lanes call the same libm); with `Kernel`, every vector path
-    /// gives the kernel's scalar twin bit for bit, and the twin is within 1e-12 of the library.
+    /// With `Libm`, every path gives the nalgebra form's `q''` bit for bit (NaN as NaN); with
+    /// `Kernel`, every vector path gives the kernel's scalar twin, and the twin is within
+    /// 1e-12 of libm's on the finite inputs within the kernel's range.
     #[test]
     fn lane_acceleration_matches_the_scalar_arm() {
         let arm = Arm2::default();
-        let states = states(4096);
-        let library: Vec<[f64; 2]> = states
+        let inputs = arm_inputs(4096, 18);
+        let reference: Vec<[f64; 2]> = inputs
             .iter()
-            .map(|s| {
-                let st = State {
-                    q: Vector2::new(s[0], s[1]),
-                    dq: Vector2::new(s[2], s[3]),
-                };
-                let a = arm.acceleration(&st, &Vector2::new(s[4], s[5]));
-                [a[0], a[1]]
-            })
+            .map(|s| nalgebra_acceleration(&arm, s))
             .collect();
+        let expected = bits_nan_as_nan(&reference);
         assert_eq!(
-            bits(&accel::<Libm>(Path::Scalar, &arm, &states)),
-            bits(&library)
+            bits_nan_as_nan(&accel::<Libm>(Path::Scalar, &arm, &inputs)),
+            expected
         );
-        let twin = accel::<Kernel>(Path::Scalar, &arm, &states);
-        for (k, l) in twin.iter().zip(&library) {
-            for j in 0..2 {
-                let err = (k[j] - l[j]).abs();
-                assert!(
-                    err <= 1e-12 * l[j].abs().max(1.0),
-                    "kernel {k:?} against libm {l:?}"
-                );
+        let twin = accel::<Kernel>(Path::Scalar, &arm, &inputs);
+        let mut compared = 0;
+        for ((k, l), s) in twin.iter().zip(&reference).zip(&inputs) {
+            if s.iter().all(|v| v.is_finite() && v.abs() < 1e3) {
+                for j in 0..2 {
+                    let err = (k[j] - l[j]).abs();
+                    assert!(
+                        err <= 1e-12 * l[j].abs().max(1.0),
+                        "kernel {k:?} against libm {l:?}"
+                    );
+                }
+                compared += 1;
             }
         }
+        assert!(compared > 4000, "{compared}");
         for path in vector_paths_here("Arm2::acceleration_lanes") {
+            let libm = accel::<Libm>(path, &arm, &inputs);
+            assert_eq!(bits_nan_as_nan(&libm), expected, "{path:?}, libm");
+            let kernel = accel::<Kernel>(path, &arm, &inputs);
             assert_eq!(
-                bits(&accel::<Libm>(path, &arm, &states)),
-                bits(&library),
-                "{path:?}, libm"
-            );
-            assert_eq!(
-                bits(&accel::<Kernel>(path, &arm, &states)),
-                bits(&twin),
+                bits_nan_as_nan(&kernel),
+                bits_nan_as_nan(&twin),
                 "{path:?}, kernel"
             );
         }

@@ -78,27 +78,16 @@ pub fn rk4_lanes<A: LaneArm<N>, L: Lane, T: TrigSource, const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::testing::vector_paths_here;
+    use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
     use crate::lanes::trig::{Kernel, Libm};
     use crate::lanes::{run_on, LaneTask, Path};
     use crate::plant::{Arm2, FullState, Plant};
     use nalgebra::{SMatrix, Vector2};
-    use rand::{Rng, SeedableRng};
     use std::marker::PhantomData;
-
-    /// `[q1, q2, q1', q2', tau1, tau2]`, wide (several turns, fast, large torques).
-    fn inputs(n: usize) -> Vec<[f64; 6]> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
-        let scale = [20.0, 20.0, 10.0, 10.0, 200.0, 200.0];
-        (0..n)
-            .map(|_| std::array::from_fn(|j| scale[j] * (rng.random::<f64>() - 0.5)))
-            .collect()
-    }
 
     /// One `rk4_lanes` step of every input, lane group by lane group: `[q1, q2, q1', q2']`.
     struct Step<'a, T> {
         inputs: &'a [[f64; 6]],
-        dt: f64,
         substeps: usize,
         source: PhantomData<T>,
     }
@@ -109,29 +98,13 @@ mod tests {
             let arm = Arm2::default();
             let mut out = Vec::with_capacity(self.inputs.len());
             for group in self.inputs.chunks_exact(L::LANES) {
-                let lane = |j: usize| {
-                    let mut a = L::splat(0.0).to_array();
-                    for (v, s) in a.as_mut().iter_mut().zip(group) {
-                        *v = s[j];
-                    }
-                    L::from_array(a)
-                };
+                let lane = |j| lane_of::<L, 6>(group, j);
                 let s = [[lane(0), lane(1)], [lane(2), lane(3)]];
-                let x = rk4_lanes::<Arm2, L, T, 2>(
-                    &arm,
-                    &s,
-                    &[lane(4), lane(5)],
-                    self.dt,
-                    self.substeps,
-                );
+                let tau = [lane(4), lane(5)];
+                let x = rk4_lanes::<Arm2, L, T, 2>(&arm, &s, &tau, 0.01, self.substeps);
                 let x = x.map(|b| b.map(|v| v.to_array()));
                 for i in 0..L::LANES {
-                    out.push([
-                        x[0][0].as_ref()[i],
-                        x[0][1].as_ref()[i],
-                        x[1][0].as_ref()[i],
-                        x[1][1].as_ref()[i],
-                    ]);
+                    out.push([x[0][0], x[0][1], x[1][0], x[1][1]].map(|v| v.as_ref()[i]));
                 }
             }
             out
@@ -141,24 +114,21 @@ mod tests {
     fn step<T: TrigSource>(path: Path, inputs: &[[f64; 6]], substeps: usize) -> Vec<[u64; 4]> {
         let task = Step::<T> {
             inputs,
-            dt: 0.01,
             substeps,
             source: PhantomData,
         };
-        run_on(path, task)
-            .iter()
-            .map(|a| a.map(f64::to_bits))
-            .collect()
+        bits_nan_as_nan(&run_on(path, task))
     }
 
-    /// With `Libm`, every path gives the library's `Plant::step` of the arm bit for bit; with
-    /// `Kernel`, every vector path gives its scalar twin bit for bit.
+    /// With `Libm`, every path gives the library's `Plant::step` of the arm bit for bit (NaN as
+    /// NaN; special inputs mixed into the lane groups); with `Kernel`, every vector path gives
+    /// its scalar twin bit for bit.
     #[test]
     fn lane_step_is_the_library_step() {
         let arm = Arm2::default();
-        let inputs = inputs(2048);
+        let inputs = arm_inputs(2048, 4);
         for substeps in [1, 3] {
-            let library: Vec<[u64; 4]> = inputs
+            let library: Vec<[f64; 4]> = inputs
                 .iter()
                 .map(|s| {
                     let x: FullState<2, 2> = SMatrix::from_columns(&[
@@ -166,9 +136,10 @@ mod tests {
                         Vector2::new(s[2], s[3]),
                     ]);
                     let y = arm.step(&x, &Vector2::new(s[4], s[5]), 0.01, substeps);
-                    [y[(0, 0)], y[(1, 0)], y[(0, 1)], y[(1, 1)]].map(f64::to_bits)
+                    [y[(0, 0)], y[(1, 0)], y[(0, 1)], y[(1, 1)]]
                 })
                 .collect();
+            let library = bits_nan_as_nan(&library);
             assert_eq!(step::<Libm>(Path::Scalar, &inputs, substeps), library);
             let twin = step::<Kernel>(Path::Scalar, &inputs, substeps);
             assert_ne!(twin, library, "the kernel's bits are not libm's");
