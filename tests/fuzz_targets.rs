@@ -76,3 +76,19 @@ fn zz_report() {
     );
     report(2, "zoh", "discretised", "refused");
 }
+
+/// A case that proptest found in CI (session 9): computed-torque control at a finite state
+/// whose output error overflows; the step returned the infinite error instead of refusing.
+#[test]
+fn regression_overflowing_output_error() {
+    let data: &[u8] = &[
+        17, 31, 0, 0, 0, 0, 0, 0, 0, 20, 0, 43, 0, 0, 0, 0, 0, 0, 0, 49, 0, 209, 87, 1, 60, 0, 0,
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 152, 72, 21, 7, 82,
+        186, 69, 40, 83, 229, 34, 48, 77, 65, 180, 218, 74, 137, 39, 23, 2, 252, 36, 135, 2, 107,
+        24, 199, 82, 34, 35, 162, 172, 27, 253, 0, 232, 89, 42, 122, 208, 85, 28, 179, 73, 46, 206,
+        53, 136, 81, 108,
+    ];
+    let outcome = targets::controller_step(data);
+    assert!(outcome.accepted && outcome.err >= 1, "{outcome:?}");
+}

@@ -464,6 +464,7 @@ where
             Some(ExtraLimits::Rate(d)) => self.limit_rate(&raw, None, s, d)?,
             _ => self.limit(&raw, None)?,
         };
+        check_output(e)?;
         Ok(Next {
             out: StepOutput { tau, h: *e, e: *e },
             f: mem.f_prev,
@@ -645,6 +646,20 @@ where
         mem.last_tau = Some(next.out.tau);
         next.out
     }
+}
+
+/// A law without a surface reports its output error, and a finite state can still overflow
+/// `y = C s` or `y - y_r` while its torque stays finite (found by the fuzz target): such a step
+/// is refused, not returned. (On the surface, an infinite `e` makes `h` and then the raw
+/// torque infinite, which the torque limit refuses before any clamp.)
+fn check_output<const N: usize>(e: &SVector<f64, N>) -> Result<()> {
+    if e.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    Err(Error::parameter(
+        "s",
+        "the output error would overflow at this state",
+    ))
 }
 
 /// Moves the estimator on with the step's model (`next` succeeded; nothing without a model).
