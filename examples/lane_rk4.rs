@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use std::marker::PhantomData;
 
-use ditsmpc::lanes::trig::{Kernel, Libm, TrigSource};
+use ditsmpc::lanes::{Kernel, Libm, TrigSource};
 use ditsmpc::lanes::{run_on, Lane, LaneTask, Path};
 use ditsmpc::plant::{rk4_lanes, LaneState, Plant};
 use ditsmpc::Arm2;

@@ -50,6 +50,7 @@ mod dd;
 mod dispatch;
 pub mod pow;
 mod scalar;
+pub mod source;
 pub mod trig;
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
@@ -59,6 +60,7 @@ pub(crate) use avx2::F64x4;
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx512::F64x8;
 pub use dispatch::{run_on, try_run_on, LaneTask};
+pub use source::{Kernel, Libm, PowSource, TrigSource};
 
 /// The lane mask of a [`Lane`] type: one boolean per lane (`bool` for the scalar twin; for
 /// AVX2, a lane is true when the sign bit of its 64-bit pattern is set, as `blendv` and

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use super::{AccelJacobian, LaneArm, RigidArm, State};
 use crate::error::{check_positive, Error, Result};
-use crate::lanes::trig::{Libm, TrigSource};
+use crate::lanes::{Libm, TrigSource};
 use crate::lanes::Lane;
 
 /// Parameters of eqs. 83-85. `g2` equals `q02` only by coincidence: they are separate.
@@ -258,7 +258,7 @@ impl RigidArm<2> for Arm2 {
 mod tests {
     use super::*;
     use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
-    use crate::lanes::trig::Kernel;
+    use crate::lanes::Kernel;
     use crate::lanes::{run_on, LaneTask, Path};
     use std::marker::PhantomData;
 

@@ -4,11 +4,11 @@
 //! order; tested below), so the scalar path can take it over when it adopts the lane kernel.
 
 use super::RigidArm;
-use crate::lanes::trig::TrigSource;
+use crate::lanes::TrigSource;
 use crate::lanes::Lane;
 
 #[cfg(doc)]
-use crate::lanes::trig::Libm;
+use crate::lanes::Libm;
 
 /// A rigid arm whose `q''` is written once over [`Lane`], generic over where its sines and
 /// cosines come from; its `f64` instance with [`Libm`] must be [`RigidArm::acceleration`].
@@ -79,7 +79,7 @@ pub fn rk4_lanes<A: LaneArm<N>, L: Lane, T: TrigSource, const N: usize>(
 mod tests {
     use super::*;
     use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
-    use crate::lanes::trig::{Kernel, Libm};
+    use crate::lanes::{Kernel, Libm};
     use crate::lanes::{run_on, LaneTask, Path};
     use crate::plant::{Arm2, FullState, Plant};
     use nalgebra::{SMatrix, Vector2};
