@@ -572,6 +572,14 @@ where
         match extra {
             ExtraLimits::Rate(d) => self.limit_rate(&raw, Some(integral), s, d),
             ExtraLimits::Qp(qp, _) => {
+                // Refused before the rolled nominal sequence is moved on: a refused step leaves
+                // the QP stage as it was (`constrained_torque` checks again for its other caller).
+                if !raw.iter().all(|v| v.is_finite()) {
+                    return Err(Error::parameter(
+                        "s",
+                        "the control law produced a non-finite torque at this state",
+                    ));
+                }
                 let [rhs, h, innovation, f, y_r, y_r_next, cd] = vectors;
                 let u_eq = model.cb_inv * rhs;
                 let mut stage = qp.lock();
@@ -650,8 +658,10 @@ where
 
 /// A law without a surface reports its output error, and a finite state can still overflow
 /// `y = C s` or `y - y_r` while its torque stays finite (found by the fuzz target): such a step
-/// is refused, not returned. (On the surface, an infinite `e` makes `h` and then the raw
-/// torque infinite, which the torque limit refuses before any clamp.)
+/// is refused, not returned. (On the surface a non-finite `e` makes `h` non-finite, `h` enters
+/// `rhs` as `h / lambda1`, and every surface law's raw torque contains `(CB)^-1 rhs`: the raw
+/// torque is non-finite, which every torque limit refuses before any clamp. The `Law` trait
+/// states that rule; `tests/laws.rs` checks every law.)
 fn check_output<const N: usize>(e: &SVector<f64, N>) -> Result<()> {
     if e.iter().all(|x| x.is_finite()) {
         return Ok(());

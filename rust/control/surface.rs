@@ -137,8 +137,13 @@ mod tests {
             .into_iter()
             .enumerate()
         {
+            // In e (columns 0-1) and in F(t-1) (columns 2-3).
             inputs[7 * i + 3][i % 2] = special;
+            inputs[7 * i + 100][2 + i % 2] = special;
         }
+        // -0 in e onto +-0 in F(t-1): the sum's sign of zero is seen.
+        inputs[500] = [-0.0, -0.0, 0.0, -0.0];
+        inputs[501] = [0.0, -0.0, -0.0, -0.0];
         // eqs. 10-11 as the scalar code wrote them before the lane form.
         let reference: Vec<[f64; 4]> = inputs
             .iter()
@@ -194,6 +199,19 @@ mod tests {
             })
         };
         let expected = bits_nan_as_nan(&reference);
+        let wrappers: Vec<[f64; 4]> = inputs
+            .iter()
+            .map(|v| {
+                let (e, f_prev) = (Vector2::new(v[0], v[1]), Vector2::new(v[2], v[3]));
+                let (h, f) = (p.surface(&e, &f_prev), p.integrate(&e, &f_prev));
+                [h[0], h[1], f[0], f[1]]
+            })
+            .collect();
+        assert_eq!(
+            bits_nan_as_nan(&wrappers),
+            expected,
+            "the controller's methods"
+        );
         assert_eq!(run(Path::Scalar, false), expected);
         let twin = run(Path::Scalar, true);
         for ((k, l), v) in twin.iter().zip(&expected).zip(&inputs) {

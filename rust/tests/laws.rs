@@ -245,3 +245,32 @@ fn equivalent_control_is_exact_on_the_linear_model() {
     }
     assert!(worst <= 1e-12, "largest deviation {worst:e}");
 }
+
+/// Every law, both presets, every model mode: a step whose output error overflows (a finite
+/// state and reference whose `y - y_r` exceeds the largest double) is refused with an error
+/// naming `s`, and the controller's memory is unchanged. A contract test: this state also
+/// overflows the computed-torque law's own torque, so it passed before the fix of the case
+/// where that torque stayed finite; that case is the fuzz input in tests/fuzz_targets.rs.
+#[test]
+fn an_overflowing_output_error_is_refused_by_every_law() {
+    use crate::config::ModelMode;
+    for &method in Method::ALL {
+        for base in [
+            ControllerConfig::paper(method),
+            ControllerConfig::stable(method),
+        ] {
+            for mode in [ModelMode::Fixed, ModelMode::Reference, ModelMode::Measured] {
+                let mut cfg = base.clone();
+                cfg.shared.model = mode;
+                let mut c = Controller::new(Arm2::default(), cfg).unwrap();
+                let s = st(&[1.0e308, 1.0e308, 0.0, 0.0]);
+                let r = st(&[-1.0e308, -1.0e308, 0.0, 0.0]);
+                let before = c.clone();
+                let got = c.step(&s.full(), &r, &r);
+                let err = got.expect_err(&format!("{method:?} {mode:?}: accepted"));
+                assert!(err.to_string().contains("s"), "{method:?} {mode:?}: {err}");
+                assert_eq!(c.memory(), before.memory(), "{method:?} {mode:?}");
+            }
+        }
+    }
+}

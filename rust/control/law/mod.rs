@@ -100,7 +100,9 @@ pub trait LawParams:
     fn validate(&self, n: usize) -> Result<()>;
 }
 
-/// A control law for `N` joints.
+/// A control law for `N` joints. A law on the sliding surface (`USES_MODEL`) must make its raw
+/// torque depend on `rhs` (through `cb_inv`): the controller relies on it to refuse a step whose
+/// output error or sliding variable is not finite (controller.rs, `check_output`).
 pub trait Law<const N: usize>: Clone + std::fmt::Debug + PartialEq + Send + Sync + Sized {
     type Params: LawParams;
     /// What it derives from each linear model (e.g. predictive gains), computed once per model.
