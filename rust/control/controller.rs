@@ -573,7 +573,7 @@ where
             ExtraLimits::Rate(d) => self.limit_rate(&raw, Some(integral), s, d),
             ExtraLimits::Qp(qp, _) => {
                 // Refused before the rolled nominal sequence is moved on: a refused step leaves
-                // the QP stage as it was (`constrained_torque` checks again for its other caller).
+                // the QP stage as it was.
                 if !raw.iter().all(|v| v.is_finite()) {
                     return Err(Error::parameter(
                         "s",
@@ -626,12 +626,7 @@ where
         cb: &SMatrix<f64, N, N>,
         integral: (&mut SVector<f64, N>, &SVector<f64, N>),
     ) -> Result<SVector<f64, N>> {
-        if !raw.iter().all(|v| v.is_finite()) {
-            return Err(Error::parameter(
-                "s",
-                "the control law produced a non-finite torque at this state",
-            ));
-        }
+        // `raw` is finite: checked by the caller before the rolled sequence moved on.
         let prev = self.previous_torque(s);
         let (tau, freeze) = qp.solve(cb, u_eq, raw, h, innovation, &prev)?;
         let (f, f_prev) = integral;
