@@ -9,17 +9,27 @@
 //! `K_h = sum_k a_k (l_k P^T P + Y I)^-1 P^T`, `a = Q[0, :] .* (Q^T L^T 1)`,
 //! `K_g = sum_k b_k (l_k P^T P + Y I)^-1 P^T`, `b = lambda1 Q[0, :] .* (Q^T L^T L 1)`.
 //!
+//! On two joints the sum has a closed form without any factorization (`gains_2x2`); on more,
+//! each term is a Cholesky solve.
+//!
 //! The dense `2nNh x 2nNh` formula is kept in the tests as the oracle.
 
 use nalgebra::{DMatrix, DVector, SMatrix};
 
 use crate::error::{Error, Result};
+use crate::linear::binary::{exponent, power_of_two};
 
 /// The horizon's part of the gain: independent of the model, computed once per (Nh, lambda1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PredictiveHorizon {
     /// Eigenvalues `l_k` of `L^T L` (all > 0).
     eigenvalues: Vec<f64>,
+    /// The largest of them (the closed form's scale).
+    max_eigenvalue: f64,
+    /// `[l_k, a_k, a_k l_k, b_k, b_k l_k]` for two eigenvalues at a time (lane `t` of each
+    /// entry is eigenvalue `2i + t`; an odd count is padded with a term of zero weight at
+    /// `l_max`): the closed form's loop reads one row per two terms.
+    terms_2x2: Vec<[[f64; 2]; 5]>,
     /// Weights `a_k` of `K_h`.
     weight_h: Vec<f64>,
     /// Weights `b_k` of `K_g` (they include `lambda1`, from `Gamma`).
@@ -80,22 +90,122 @@ impl PredictiveHorizon {
         let ltl1 = lb.transpose() * (&l * &ones);
         let a = q.transpose() * lt1;
         let b = q.transpose() * ltl1 * lambda1;
+        let eigenvalues: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+        let weight_h: Vec<f64> = (0..control).map(|k| q[(0, k)] * a[k]).collect();
+        let weight_g: Vec<f64> = (0..control).map(|k| q[(0, k)] * b[k]).collect();
+        let max_eigenvalue = eig.eigenvalues.max();
+        let term = |k: usize| match (eigenvalues.get(k), weight_h.get(k), weight_g.get(k)) {
+            (Some(&l), Some(&a), Some(&b)) => [l, a, a * l, b, b * l],
+            _ => [max_eigenvalue, 0.0, 0.0, 0.0, 0.0],
+        };
+        let terms_2x2 = (0..control.div_ceil(2))
+            .map(|i| {
+                let (even, odd) = (term(2 * i), term(2 * i + 1));
+                std::array::from_fn(|j| [even[j], odd[j]])
+            })
+            .collect();
         Self {
-            eigenvalues: eig.eigenvalues.iter().copied().collect(),
-            weight_h: (0..control).map(|k| q[(0, k)] * a[k]).collect(),
-            weight_g: (0..control).map(|k| q[(0, k)] * b[k]).collect(),
+            max_eigenvalue,
+            eigenvalues,
+            weight_h,
+            weight_g,
+            terms_2x2,
             y_weight,
         }
     }
 
     /// `K_h`, `K_g` for `CB` (eq. 74). Fails if some `l_k P^T P + Y I` is not positive definite,
-    /// which happens only for a singular `CB` with `Y = 0`.
+    /// which happens only for a singular `CB` with `Y = 0` (or one so close to it, or so large
+    /// or small, that the sum cannot be formed in doubles).
+    pub fn gains<const N: usize>(
+        &self,
+        cb: &SMatrix<f64, N, N>,
+        lambda1: f64,
+    ) -> Result<PredictiveGains<N>> {
+        if N == 2 {
+            if let Some(g) = self.gains_2x2(cb, lambda1) {
+                return g;
+            }
+        }
+        self.gains_cholesky(cb, lambda1)
+    }
+
+    /// The two-joint gains in closed form. With `P = lambda1 CB`, `d = det P` and
+    /// `f = ||P||_F^2`, `det(l P^T P + Y I) = l^2 d^2 + l Y f + Y^2`, a sum of non-negative
+    /// terms (no cancellation, unlike `det(P^T P)` formed from `P^T P`), and
+    /// `adj(P^T P) P^T = d adj(P)`, so that
+    ///
+    /// `sum_k w_k (l_k P^T P + Y I)^-1 P^T = (sum_k w_k l_k / det_k) d adj(P) + Y (sum_k w_k / det_k) P^T`:
+    ///
+    /// one division per eigenvalue instead of a factorization and two triangular solves (about
+    /// 110 ns against 15 ns on the stable preset's `Nh = 10`, BENCHMARKS.md). `d`, `f` and `Y`
+    /// are divided by the power of two `t` nearest below `max(Y, l_max f)`, which changes no bit
+    /// where nothing over- or underflows and keeps every `det_k / t^2` in `(0, 7]`. `None` (the
+    /// Cholesky path decides) when that scale is not a normal double: `P = 0` with `Y = 0`, a
+    /// non-finite `CB` or `Y`, or subnormal magnitudes.
+    fn gains_2x2<const N: usize>(
+        &self,
+        cb: &SMatrix<f64, N, N>,
+        lambda1: f64,
+    ) -> Option<Result<PredictiveGains<N>>> {
+        let p = cb * lambda1;
+        let (p11, p21, p12, p22) = (p[(0, 0)], p[(1, 0)], p[(0, 1)], p[(1, 1)]);
+        let f = p11 * p11 + p21 * p21 + p12 * p12 + p22 * p22;
+        let y = self.y_weight;
+        let scale = y.max(self.max_eigenvalue * f);
+        if !(f64::MIN_POSITIVE..f64::MAX).contains(&scale) || !y.is_finite() {
+            return None;
+        }
+        // `t <= scale < 2t`; `1 / t` is a normal power of two for every normal `scale < 2^1023`.
+        let exp = exponent(scale);
+        if exp >= 1023 {
+            return None;
+        }
+        let inv_t = power_of_two(-exp);
+        let d = (p11 * p22 - p12 * p21) * inv_t;
+        let (f, y) = (f * inv_t, y * inv_t);
+        let (mut h0, mut h1, mut g0, mut g1) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
+        for [l, a, al, b, bl] in &self.terms_2x2 {
+            let det: [f64; 2] = std::array::from_fn(|t| {
+                let ld = l[t] * d;
+                ld * ld + l[t] * y * f + y * y
+            });
+            // Subnormal (or NaN): `P` singular to working precision with a negligible `Y`.
+            let normal = |v: f64| v >= f64::MIN_POSITIVE;
+            if !(normal(det[0]) & normal(det[1])) {
+                return Some(Err(not_positive_definite()));
+            }
+            let r = det.map(|v| 1.0 / v);
+            for t in 0..2 {
+                h0[t] += a[t] * r[t];
+                h1[t] += al[t] * r[t];
+                g0[t] += b[t] * r[t];
+                g1[t] += bl[t] * r[t];
+            }
+        }
+        let (h0, h1, g0, g1) = (h0[0] + h0[1], h1[0] + h1[1], g0[0] + g0[1], g1[0] + g1[1]);
+        let gain = |s0: f64, s1: f64| {
+            let (c_adj, c_t) = (s1 * d * inv_t, y * s0 * inv_t);
+            SMatrix::<f64, N, N>::from_fn(|i, j| match (i, j) {
+                (0, 0) => c_adj * p22 + c_t * p11,
+                (0, 1) => -c_adj * p12 + c_t * p21,
+                (1, 0) => -c_adj * p21 + c_t * p12,
+                _ => c_adj * p11 + c_t * p22,
+            })
+        };
+        Some(Ok(PredictiveGains {
+            k_h: gain(h0, h1),
+            k_g: gain(g0, g1),
+        }))
+    }
+
+    /// The gains by one Cholesky solve per eigenvalue.
     ///
     /// The `Nh` factorizations and solves run on stack arrays with fixed loop bounds, two
     /// eigenvalues side by side; per entry they repeat, operation for operation, nalgebra's
     /// `cholesky()` and `solve()` (`gains_nalgebra`, the test oracle), so the gains are the
     /// same bits.
-    pub fn gains<const N: usize>(
+    pub(crate) fn gains_cholesky<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
         lambda1: f64,
@@ -224,8 +334,8 @@ impl PredictiveHorizon {
         })
     }
 
-    /// `gains` with nalgebra's `cholesky()` and `solve()`: the reference `gains` reproduces bit
-    /// for bit (tested), and the path taken for `N > UNROLLED_MAX`.
+    /// `gains_cholesky` with nalgebra's `cholesky()` and `solve()`: the reference it reproduces
+    /// bit for bit (tested), and the path taken for `N > UNROLLED_MAX`.
     pub(crate) fn gains_nalgebra<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
@@ -395,7 +505,7 @@ mod tests {
             let y = [0.0, 1e-300, 1e-12, 1e-3, 1.0, 4500.0, 1e200][case / 20 % 7];
             let horizon = PredictiveHorizon::blocked(nh, nc, lambda1, y);
             let cb = random_cb::<N>(&mut rng, (case / 140 % 6) as u32);
-            let fast = horizon.gains(&cb, lambda1);
+            let fast = horizon.gains_cholesky(&cb, lambda1);
             let reference = horizon.gains_nalgebra(&cb, lambda1);
             match (&fast, &reference) {
                 (Ok(f), Ok(r)) => {
@@ -425,6 +535,7 @@ mod tests {
         let zero = PredictiveHorizon::new(4, 1.0, 0.0);
         for g in [
             zero.gains(&SMatrix::<f64, N, N>::zeros(), 1.0),
+            zero.gains_cholesky(&SMatrix::<f64, N, N>::zeros(), 1.0),
             zero.gains_nalgebra(&SMatrix::<f64, N, N>::zeros(), 1.0),
         ] {
             assert!(matches!(g, Err(Error::Model { .. })));
@@ -432,6 +543,68 @@ mod tests {
         assert!(
             compared > 300,
             "N={N}: {compared} compared, {failures} refused"
+        );
+    }
+
+    /// The two-joint closed form against nalgebra's Cholesky solves, over every kind of
+    /// `CB` and weight: normwise within `64 eps cond`, `cond` the largest condition number of
+    /// the `l_k P^T P + Y I` (the Cholesky path's own error bound); refused by both, or (only
+    /// where `cond` or the scale of `P` is beyond what doubles resolve) by one.
+    #[test]
+    fn closed_form_2x2_agrees_with_cholesky() {
+        let mut rng = ChaCha8Rng::seed_from_u64(22);
+        let (mut compared, mut tight) = (0, 0);
+        let mut worst = 0.0f64;
+        for case in 0..4200 {
+            let nh = [1usize, 2, 3, 10, 25][case % 5];
+            let nc = 1 + rng.random_range(0..nh);
+            let lambda1 = [0.975, 1.0, 0.3, 7.5][case / 5 % 4];
+            let y = [0.0, 1e-300, 1e-12, 1e-3, 1.0, 4500.0, 1e200][case / 20 % 7];
+            let horizon = PredictiveHorizon::blocked(nh, nc, lambda1, y);
+            let cb = random_cb::<2>(&mut rng, (case / 140 % 6) as u32);
+            let sv = (cb * lambda1).singular_values();
+            let (lo, hi) = (horizon.eigenvalues.iter().copied())
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), l| {
+                    (lo.min(l), hi.max(l))
+                });
+            let cond = [lo, hi]
+                .iter()
+                .map(|l| (l * sv.max() * sv.max() + y) / (l * sv.min() * sv.min() + y))
+                .fold(1.0f64, f64::max);
+            let closed = horizon.gains(&cb, lambda1);
+            let reference = horizon.gains_nalgebra(&cb, lambda1);
+            match (&closed, &reference) {
+                (Ok(c), Ok(r)) if c.k_h.iter().chain(r.k_h.iter()).all(|v| v.is_finite()) => {
+                    compared += 1;
+                    let rel_h = (c.k_h - r.k_h).norm() / r.k_h.norm();
+                    let rel_g = (c.k_g - r.k_g).norm() / r.k_g.norm();
+                    let rel = rel_h.max(rel_g);
+                    assert!(
+                        rel <= 64.0 * f64::EPSILON * cond || rel.is_nan() && r.k_h.norm() == 0.0,
+                        "case {case} Nh={nh} Nc={nc} Y={y:e} cb={cb}: rel {rel:e}, cond {cond:e}"
+                    );
+                    if cond < 10.0 {
+                        tight += 1;
+                        worst = worst.max(rel);
+                    }
+                }
+                (Err(_), Err(_)) | (Ok(_), Ok(_)) => {}
+                _ => {
+                    let magnitude = sv.max() * lambda1;
+                    assert!(
+                        cond > 1e12 || !(1e-120..1e120).contains(&magnitude),
+                        "case {case} Y={y:e} cb={cb}: {closed:?} against {reference:?} (cond {cond:e})"
+                    );
+                }
+            }
+        }
+        assert!(
+            compared > 2500 && tight > 1000,
+            "{compared} compared, {tight} well conditioned"
+        );
+        assert!(
+            worst <= 8.0 * f64::EPSILON,
+            "worst well-conditioned difference {worst:e}"
         );
     }
 
