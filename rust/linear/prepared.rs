@@ -81,7 +81,10 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
         } else {
             1.0
         };
-        let inverse = (cb / scale).try_inverse().map(|m| m / scale);
+        // `x / 2^k` and `x * 2^-k` are the same rounding of the same number (`2^-k` is exact):
+        // one division instead of `2 N^2`.
+        let inv_scale = 1.0 / scale;
+        let inverse = (cb * inv_scale).try_inverse().map(|m| m * inv_scale);
         let Some(cb_inv) = inverse.filter(|m| m.iter().all(|v| v.is_finite())) else {
             return Err(Error::model(
                 "CB",

@@ -14,7 +14,9 @@
 //! B1  = h^2 sum W'_j / ((j+1)(j+2)) Bq     B2 = A12 Bq
 //! ```
 //!
-//! (`B = h phi1(Z) Bl`, `phi1(Z) = sum Z^k / (k+1)!`). Each block is a sum with its own scale
+//! (`B = h phi1(Z) Bl`, `phi1(Z) = sum Z^k / (k+1)!`). Since `U'_(j+1) = h W'_j P / (j+1)`,
+//! the position column follows from the velocity sums, `A21 = A12 P` and
+//! `A11 = I + h^2 (sum W'_j / ((j+1)(j+2))) P`: the series accumulates three sums, not five. Each block is a sum with its own scale
 //! (`A12 ~ h I`, `A21 ~ h P`, `B1 ~ h^2 Bq / 2`), so the error is small relative to each block,
 //! not only to the whole matrix. The series is truncated by a bound from `theta = ||Z||_1`:
 //! every block's remainder relative to its leading term is at most `theta^m / (m+1)!` times a
@@ -195,12 +197,10 @@ fn series<const N: usize>(
     // Terms k = 0: U'_0 = 0, W'_0 = I.
     let mut u = Block::<N>::zeros();
     let mut w = identity;
-    let mut sum_u = Block::<N>::zeros(); // sum U'_k
-    let mut sum_u1 = Block::<N>::zeros(); // sum U'_j / (j+1)
     let mut sum_w = identity; // sum W'_k
     let mut sum_w1 = identity; // sum W'_j / (j+1)
     let mut sum_w2 = identity * 0.5; // sum W'_j / ((j+1)(j+2))
-                                     // bound = theta^k / (k+1)!, the relative remainder of the worst block after term k.
+    // bound = theta^k / (k+1)!, the relative remainder of the worst block after term k.
     let mut bound = 1.0;
     let mut k = 0usize;
     while bound > SERIES_TOLERANCE && k < MAX_TERMS {
@@ -211,16 +211,17 @@ fn series<const N: usize>(
         w = w_next;
         k += 1;
         let r1 = RECIPROCALS[k + 1];
-        sum_u += u;
-        sum_u1 += u * r1;
         sum_w += w;
         sum_w1 += w * r1;
         sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
         bound *= theta * r1;
     }
+    // The position column from the velocity sums (module comment): `A21 = A12 P`,
+    // `A11 = I + h^2 sum_w2 P`, as `B2 = A12 Bq` and `B1 = h^2 sum_w2 Bq`.
     let a12 = sum_w1 * h;
-    let a = [[identity + sum_u1 * h, a12], [sum_u, sum_w]];
-    let b = [(sum_w2 * (h * h)) * bq, a12 * bq];
+    let s2 = sum_w2 * (h * h);
+    let a = [[identity + s2 * p, a12], [a12 * p, sum_w]];
+    let b = [s2 * bq, a12 * bq];
     (a, b)
 }
 

@@ -143,6 +143,7 @@ impl PredictiveHorizon {
     /// where nothing over- or underflows and keeps every `det_k / t^2` in `(0, 7]`. `None` (the
     /// Cholesky path decides) when that scale is not a normal double: `P = 0` with `Y = 0`, a
     /// non-finite `CB` or `Y`, or subnormal magnitudes.
+    #[inline(always)]
     fn gains_2x2<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
@@ -205,6 +206,7 @@ impl PredictiveHorizon {
     /// eigenvalues side by side; per entry they repeat, operation for operation, nalgebra's
     /// `cholesky()` and `solve()` (`gains_nalgebra`, the test oracle), so the gains are the
     /// same bits.
+    #[inline(never)]
     pub(crate) fn gains_cholesky<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
