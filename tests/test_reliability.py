@@ -273,7 +273,9 @@ def long_call():
     if case == "simulate":
         simulate(c, long, seed=3)
     elif case == "prepare":
-        simulate(c, long.replace(duration=2e4, substeps=1), seed=3)  # 2e6 models: seconds
+        # 1e7 models and steps: about 3 s at session 10's speed (2e6 finished inside the 0.7 s
+        # before the signal once the re-linearization got faster).
+        simulate(c, long.replace(substeps=1), seed=3)
     elif case == "monte_carlo":
         monte_carlo(c, long, [5], progress=False)
     else:

@@ -59,6 +59,7 @@ fn nearest_power_of_two(x: f64) -> f64 {
 impl<const N: usize, const K: usize> PreparedModel<N, K> {
     /// Inverts `CB` (refusing a singular or badly conditioned one, beyond `max_condition`) and
     /// lets the law prepare its part.
+    #[inline]
     pub fn new(
         discrete: DiscreteModel<N, K>,
         output: OutputModel<N, K>,
@@ -121,6 +122,7 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
     }
 
     /// The model linearized at `(s, u)` and seen through `output`.
+    #[inline]
     pub fn at_point<P: Plant<N, K>>(
         plant: &P,
         s: &FullState<N, K>,
