@@ -182,8 +182,42 @@ fn paper_main_run(c: &mut Criterion) {
     group.finish();
 }
 
+/// DITSMPC's predictive gains alone on the 2-DOF arm's `CB` sizes (stable preset: `Nh = 10`,
+/// `Y = 4500`): the two-joint closed form `gains` takes, and the Cholesky route it replaced
+/// (the one kept beyond two joints).
+fn predictive_gains(c: &mut Criterion) {
+    use ditsmpc::control::law::predictive::PredictiveHorizon;
+    use nalgebra::Matrix2;
+    let horizon = PredictiveHorizon::new(10, 0.975, 4500.0);
+    let cbs: Vec<Matrix2<f64>> = (0..1024)
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            let off = -0.01 * t.cos();
+            Matrix2::new(0.02 + 0.005 * t.sin(), off, off, 0.05 + 0.01 * t.sin())
+        })
+        .collect();
+    let mut group = c.benchmark_group("predictive_gains");
+    let mut i = 0;
+    group.bench_function("closed_form_2x2", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            horizon.gains(black_box(&cbs[i]), 0.975).expect("gains")
+        })
+    });
+    group.bench_function("cholesky_2x2", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            horizon
+                .gains_cholesky(black_box(&cbs[i]), 0.975)
+                .expect("gains")
+        })
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    predictive_gains,
     controller_step,
     estimator_step,
     closed_loop_step,

@@ -56,12 +56,13 @@ def test_two_joint_gains_against_mpmath(y, nh):
         d = c.diagnostics(q=rng.uniform(-np.pi, np.pi, 2))
         kh, kg = dense_gains(np.asarray(d["CB"]), lambda1, y, nh)
         worst = max(worst, relative(d["K_h"], kh), relative(d["K_g"], kg))
-    # With `Y` negligible against `l_k P^T P` the sums over the horizon cancel: at `Y = 0` they
-    # are `sum_k a_k / l_k = 1` and `sum_k b_k / l_k = lambda1` (`K_h = P^-1`, `K_g = lambda1
-    # P^-1`) from weights `a_k`, `b_k` of mixed sign that are larger by up to ~100 at Nh = 10,
-    # so the rounding of the weights (computed once per horizon from nalgebra's symmetric
-    # eigen-decomposition, the same for every route) shows up as a few 1e-14. Where `Y`
-    # dominates there is no such cancellation.
+    # The weights `a_k`, `b_k` come once per horizon from nalgebra's symmetric
+    # eigen-decomposition of `L^T L`, whose small eigenvalues cluster near 1/4 (smallest gap
+    # 0.018 against `||L^T L|| = 44.8` at Nh = 10): eigenvectors good to about
+    # `eps ||L^T L|| / gap = 5e-13`, the same for every route. Where `Y` dominates, the gains
+    # see the weights only through sums that orthogonality keeps exact (`sum_k a_k =
+    # (Q Q^T L^T 1)_0`); as `Y -> 0` they are weighted by `1 / l_k` (`K_h -> P^-1`) and the
+    # eigenvector errors show: up to 9e-14 measured, against that bound of 5e-13.
     tol = 1e-14 if y >= 1e-3 else 2e-13
     assert worst <= tol, worst
 

@@ -14,9 +14,10 @@
 //! B1  = h^2 sum W'_j / ((j+1)(j+2)) Bq     B2 = A12 Bq
 //! ```
 //!
-//! (`B = h phi1(Z) Bl`, `phi1(Z) = sum Z^k / (k+1)!`). Since `U'_(j+1) = h W'_j P / (j+1)`,
-//! the position column follows from the velocity sums, `A21 = A12 P` and
-//! `A11 = I + h^2 (sum W'_j / ((j+1)(j+2))) P`: the series accumulates three sums, not five. Each block is a sum with its own scale
+//! (`B = h phi1(Z) Bl`, `phi1(Z) = sum Z^k / (k+1)!`). Since
+//! `U'_(j+1) = h W'_j P / (j+1)`, the position column follows from the velocity sums,
+//! `A21 = A12 P` and `A11 = I + h^2 (sum W'_j / ((j+1)(j+2))) P`: the series accumulates
+//! three sums, not five. Each block is a sum with its own scale
 //! (`A12 ~ h I`, `A21 ~ h P`, `B1 ~ h^2 Bq / 2`), so the error is small relative to each block,
 //! not only to the whole matrix. The series is truncated by a bound from `theta = ||Z||_1`:
 //! every block's remainder relative to its leading term is at most `theta^m / (m+1)!` times a
@@ -200,6 +201,7 @@ fn series<const N: usize>(
     let mut sum_w = identity; // sum W'_k
     let mut sum_w1 = identity; // sum W'_j / (j+1)
     let mut sum_w2 = identity * 0.5; // sum W'_j / ((j+1)(j+2))
+
     // bound = theta^k / (k+1)!, the relative remainder of the worst block after term k.
     let mut bound = 1.0;
     let mut k = 0usize;

@@ -96,7 +96,8 @@ fn scenarios() -> Vec<(&'static str, Scenario)> {
 }
 
 /// `(reference, preset, law, model) -> hash`, computed at commit 63efb25 (before "Open core"),
-/// recomputed once for the structured zero-order hold (issue 11 item 7, CHANGELOG).
+/// recomputed for the structured zero-order hold (issue 11 item 7) and for its three-sum
+/// series (session 10; CHANGELOG).
 const PINNED: &[(&str, &str, &str, &str, u64)] = &[
     ("main", "paper", "ditsmc", "fixed", 0xd2354de54ef6b43d),
     ("main", "paper", "ditsmc", "reference", 0x56d578f1f6d69ea5),
@@ -324,7 +325,8 @@ fn every_trajectory_is_bit_identical_to_the_pinned_hash() {
 /// The whole 300 s of paper_main (30,000 steps) for the stable preset's three laws
 /// (`model = "reference"`): about 14 % of its models take the structured hold's squaring path
 /// (`||Z||_1 > 0.5`), and a change of that path once left every 4 s run above unchanged while
-/// it changed these runs in the last bits (session 5, CHANGELOG). Computed at f05bd1a.
+/// it changed these runs in the last bits (session 5, CHANGELOG). Computed at f05bd1a,
+/// recomputed for the hold's three-sum series (session 10).
 const PINNED_PAPER_MAIN: &[(&str, u64)] = &[
     ("ditsmc", 0x63058970ebdea92b),
     ("aditsmc", 0x0380eab05508faab),

@@ -137,12 +137,18 @@ impl PredictiveHorizon {
     ///
     /// `sum_k w_k (l_k P^T P + Y I)^-1 P^T = (sum_k w_k l_k / det_k) d adj(P) + Y (sum_k w_k / det_k) P^T`:
     ///
-    /// one division per eigenvalue instead of a factorization and two triangular solves (about
-    /// 110 ns against 15 ns on the stable preset's `Nh = 10`, BENCHMARKS.md). `d`, `f` and `Y`
-    /// are divided by the power of two `t` nearest below `max(Y, l_max f)`, which changes no bit
-    /// where nothing over- or underflows and keeps every `det_k / t^2` in `(0, 7]`. `None` (the
-    /// Cholesky path decides) when that scale is not a normal double: `P = 0` with `Y = 0`, a
-    /// non-finite `CB` or `Y`, or subnormal magnitudes.
+    /// one division per eigenvalue instead of a factorization and two triangular solves (111 ns
+    /// against 28 ns on the stable preset's `Nh = 10`, BENCHMARKS.md). `d`, `f` and `Y` are
+    /// divided by the power of two `t` nearest below `max(Y, l_max f)`, which changes no bit
+    /// where nothing over- or underflows and keeps every `det_k / t^2` in `(0, 9)`. `None` (the
+    /// Cholesky path decides) when that scale is not a normal double (`P = 0` with `Y = 0`,
+    /// non-finite `Y`, subnormal or huge magnitudes); a NaN in `CB` is refused here as not
+    /// positive definite.
+    ///
+    /// Like the Cholesky route, this refuses a singular `CB` with `Y = 0` only when it is
+    /// singular in floating point (`det P` rounds to 0); a `CB` singular in exact arithmetic
+    /// whose computed `det P` is a rounding error gets huge finite gains. `PreparedModel::new`
+    /// refuses such a `CB` before, by its condition number (`max_condition`).
     #[inline(always)]
     fn gains_2x2<const N: usize>(
         &self,
@@ -207,7 +213,7 @@ impl PredictiveHorizon {
     /// `cholesky()` and `solve()` (`gains_nalgebra`, the test oracle), so the gains are the
     /// same bits.
     #[inline(never)]
-    pub(crate) fn gains_cholesky<const N: usize>(
+    pub fn gains_cholesky<const N: usize>(
         &self,
         cb: &SMatrix<f64, N, N>,
         lambda1: f64,
@@ -575,26 +581,39 @@ mod tests {
                 .fold(1.0f64, f64::max);
             let closed = horizon.gains(&cb, lambda1);
             let reference = horizon.gains_nalgebra(&cb, lambda1);
+            let finite =
+                |g: &PredictiveGains<2>| g.k_h.iter().chain(g.k_g.iter()).all(|v| v.is_finite());
+            // Where doubles cannot resolve the problem one route may refuse (or overflow) and
+            // the other not.
+            let unresolved = cond > 1e12 || !(1e-120..1e120).contains(&sv.max());
             match (&closed, &reference) {
-                (Ok(c), Ok(r)) if c.k_h.iter().chain(r.k_h.iter()).all(|v| v.is_finite()) => {
+                (Ok(c), Ok(r)) if finite(c) && finite(r) => {
                     compared += 1;
-                    let rel_h = (c.k_h - r.k_h).norm() / r.k_h.norm();
-                    let rel_g = (c.k_g - r.k_g).norm() / r.k_g.norm();
-                    let rel = rel_h.max(rel_g);
-                    assert!(
-                        rel <= 64.0 * f64::EPSILON * cond || rel.is_nan() && r.k_h.norm() == 0.0,
-                        "case {case} Nh={nh} Nc={nc} Y={y:e} cb={cb}: rel {rel:e}, cond {cond:e}"
-                    );
+                    // Both zero (gains below the smallest double) counts as agreement.
+                    let relative = |a: &Matrix2<f64>, b: &Matrix2<f64>| {
+                        if b.norm() == 0.0 {
+                            a.norm()
+                        } else {
+                            (a - b).norm() / b.norm()
+                        }
+                    };
+                    let rel_h = relative(&c.k_h, &r.k_h);
+                    let rel_g = relative(&c.k_g, &r.k_g);
+                    for rel in [rel_h, rel_g] {
+                        assert!(
+                            rel <= 64.0 * f64::EPSILON * cond,
+                            "case {case} Nh={nh} Nc={nc} Y={y:e} cb={cb}: rel {rel:e}, cond {cond:e}"
+                        );
+                    }
                     if cond < 10.0 {
                         tight += 1;
-                        worst = worst.max(rel);
+                        worst = worst.max(rel_h).max(rel_g);
                     }
                 }
-                (Err(_), Err(_)) | (Ok(_), Ok(_)) => {}
+                (Err(_), Err(_)) => {}
                 _ => {
-                    let magnitude = sv.max() * lambda1;
                     assert!(
-                        cond > 1e12 || !(1e-120..1e120).contains(&magnitude),
+                        unresolved,
                         "case {case} Y={y:e} cb={cb}: {closed:?} against {reference:?} (cond {cond:e})"
                     );
                 }
