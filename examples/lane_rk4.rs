@@ -17,8 +17,8 @@ use std::time::Instant;
 
 use std::marker::PhantomData;
 
-use ditsmpc::lanes::{Kernel, Libm, TrigSource};
 use ditsmpc::lanes::{run_on, Lane, LaneTask, Path};
+use ditsmpc::lanes::{Kernel, Libm, TrigSource};
 use ditsmpc::plant::{rk4_lanes, LaneState, Plant};
 use ditsmpc::Arm2;
 use nalgebra::{SMatrix, Vector2};

@@ -6,7 +6,7 @@
 //! `<work>` one of
 //! - `prepare`: the 3,001 models along 30 s of paper_main's reference (`model = "reference"`),
 //! - `run_fixed`, `run_reference`, `run_measured`: one closed-loop run of 3,000 steps,
-//! - `step_fixed`, `step_measured`: `[n]` (default 100,000) `Controller::step` calls on
+//! - `step_fixed`, `step_reference`, `step_measured`: `[n]` (default 100,000) `Controller::step` calls on
 //!   recorded inputs (the recording itself costs the same for every `n`: per call = the
 //!   difference between two `n`, divided),
 //! - `panda_step_measured`: `[n]` re-linearized steps of the 7-DOF Panda on the inputs of
@@ -121,6 +121,7 @@ fn main() -> ditsmpc::Result<()> {
         "run_measured" => closed_loop(ModelMode::Measured)?,
         "step_fixed" => steps(ModelMode::Fixed)?,
         "step_measured" => steps(ModelMode::Measured)?,
+        "step_reference" => steps(ModelMode::Reference)?,
         _ => closed_loop(ModelMode::Fixed)?,
     }
     Ok(())

@@ -313,6 +313,18 @@ where
                 commit_estimator(&mut self.memory.estimator, &next, model);
                 next
             }
+            None if !self.models.keeps() => {
+                // `reference`: a new model at every step, used once. Read where it was
+                // returned (a move out of the `Result` costs a copy of the model).
+                let made = self.models.at_reference(&self.plant, &self.law, r);
+                let model = match &made {
+                    Ok(model) => model,
+                    Err(err) => return Err(err.clone()),
+                };
+                let next = self.advance::<EXTRA>(s, r, r_next, Some(model))?;
+                commit_estimator(&mut self.memory.estimator, &next, model);
+                next
+            }
             None => {
                 // Read where `make` returned it and copied once into the memory (a move out
                 // of the `Result` and a fresh `Some` cost two more copies of the model).

@@ -126,8 +126,21 @@ where
         law: &AnyLaw<N>,
         q: &SVector<f64, N>,
     ) -> Result<PreparedModel<N, K>> {
-        let (s, u) = plant.equilibrium(q);
-        self.at_point(plant, law, &ModelPoint { s, u })
+        let (_, _, lin) = plant.equilibrium_linearization(q);
+        PreparedModel::from_linearization(&lin, self.ts, &self.output, self.max_condition, law)
+    }
+
+    /// The model of a `model = "reference"` step at the reference sample `r`, used once (not
+    /// kept, so without its point). Errors name `r`.
+    #[inline]
+    pub fn at_reference<P: Plant<N, K>>(
+        &self,
+        plant: &P,
+        law: &AnyLaw<N>,
+        r: &State<N>,
+    ) -> Result<PreparedModel<N, K>> {
+        self.at_equilibrium(plant, law, &r.q)
+            .map_err(|e| locate(e, "r"))
     }
 
     /// The model this step uses if the controller already holds it: the fixed model, or the
@@ -164,28 +177,35 @@ where
         r: &State<N>,
         last_tau: Option<&SVector<f64, N>>,
     ) -> Result<HeldModel<N, K>> {
-        let point = match self.mode {
-            ModelMode::Fixed | ModelMode::Reference => {
-                let (s, u) = plant.equilibrium(&r.q);
-                ModelPoint { s, u }
+        if self.mode != ModelMode::Measured {
+            let model = self.at_reference(plant, law, r)?;
+            let (s, u) = plant.equilibrium(&r.q);
+            return Ok(HeldModel {
+                model,
+                point: ModelPoint { s, u },
+            });
+        }
+        let (model, u) = match (self.measured_torque, last_tau) {
+            (LinearizationTorque::Previous, Some(t)) => {
+                let point = ModelPoint { s: *s, u: *t };
+                (self.at_point(plant, law, &point), *t)
             }
-            ModelMode::Measured => {
-                let u = match (self.measured_torque, last_tau) {
-                    (LinearizationTorque::Previous, Some(t)) => *t,
-                    _ => plant.equilibrium(&plant.link(s).q).1,
-                };
-                ModelPoint { s: *s, u }
+            _ => {
+                let (u, lin) = plant.holding_linearization(s);
+                let model = PreparedModel::from_linearization(
+                    &lin,
+                    self.ts,
+                    &self.output,
+                    self.max_condition,
+                    law,
+                );
+                (model, u)
             }
         };
-        let name = if self.mode == ModelMode::Measured {
-            "s"
-        } else {
-            "r"
-        };
-        let model = self
-            .at_point(plant, law, &point)
-            .map_err(|e| locate(e, name))?;
-        Ok(HeldModel { model, point })
+        Ok(HeldModel {
+            model: model.map_err(|e| locate(e, "s"))?,
+            point: ModelPoint { s: *s, u },
+        })
     }
 
     /// Whether a model made by `make` is kept in the memory (`reference` makes one per step).

@@ -169,6 +169,7 @@ fn discrete_rigid<const N: usize, const K: usize>(
 /// Stacks the blocks into `S x S` and `S x N` matrices (`S = N K`), discretises, splits again;
 /// a rigid arm's linearization takes the structured route instead (same result to rounding,
 /// several times faster).
+#[inline]
 fn discrete_static<const N: usize, const K: usize, const S: usize, const T: usize>(
     lin: &Linearization<N, K>,
     ts: f64,
@@ -178,10 +179,25 @@ where
     Const<T>: DimMin<Const<T>, Output = Const<T>>,
 {
     const { assert!(S == N * K) };
-    check_positive("Ts", ts)?;
+    // A bad `Ts` takes no structured route (`rigid_zoh` refuses it) and is named below.
     if let Some(model) = discrete_rigid(lin, ts) {
         return Ok(model);
     }
+    discrete_general::<N, K, S, T>(lin, ts)
+}
+
+/// The general route of `discrete_static`: the exponential of the stacked augmented matrix.
+/// Out of line, so that the structured route inlines into its callers without it.
+#[inline(never)]
+fn discrete_general<const N: usize, const K: usize, const S: usize, const T: usize>(
+    lin: &Linearization<N, K>,
+    ts: f64,
+) -> Result<DiscreteModel<N, K>>
+where
+    Const<S>: DimAdd<Const<N>, Output = Const<T>>,
+    Const<T>: DimMin<Const<T>, Output = Const<T>>,
+{
+    check_positive("Ts", ts)?;
     let mut al = SMatrix::<f64, S, S>::zeros();
     let mut bl = SMatrix::<f64, S, N>::zeros();
     for bi in 0..K {
@@ -226,6 +242,7 @@ where
 macro_rules! impl_discretize {
     ($(($n:literal, $k:literal) => ($s:literal, $t:literal)),* $(,)?) => {$(
         impl Discretize<$n, $k> for Dims<$n, $k> {
+            #[inline]
             fn discretize(lin: &Linearization<$n, $k>, ts: f64) -> Result<DiscreteModel<$n, $k>> {
                 discrete_static::<$n, $k, $s, $t>(lin, ts)
             }

@@ -9,7 +9,7 @@ use super::discretize::{Dims, DiscreteModel, Discretize};
 use super::output::{OutputMap, OutputModel};
 use crate::control::law::{AnyLaw, LawData};
 use crate::error::{Error, Result};
-use crate::plant::{FullState, Plant};
+use crate::plant::{FullState, Linearization, Plant};
 
 /// Everything the law needs of one linearization. Absolute coordinates: the affine remainder
 /// (gravity at the operating point, linearization error) stays inside `D` and is absorbed by the
@@ -135,8 +135,36 @@ impl<const N: usize, const K: usize> PreparedModel<N, K> {
     where
         Dims<N, K>: Discretize<N, K>,
     {
-        let d = Dims::<N, K>::discretize(&plant.model_linearization(s, u), ts)?;
-        Self::new(d, output.project(&d), max_condition, law)
+        Self::from_linearization(
+            &plant.model_linearization(s, u),
+            ts,
+            output,
+            max_condition,
+            law,
+        )
+    }
+
+    /// The model of the continuous linearization `lin`, held over `ts` and seen through
+    /// `output`.
+    #[inline]
+    pub fn from_linearization(
+        lin: &Linearization<N, K>,
+        ts: f64,
+        output: &OutputMap<N, K>,
+        max_condition: f64,
+        law: &AnyLaw<N>,
+    ) -> Result<Self>
+    where
+        Dims<N, K>: Discretize<N, K>,
+    {
+        // Read where `discretize` returned it: a move out of the `Result` costs copies of the
+        // 192-byte model on the 2-DOF arm (callgrind).
+        let made = Dims::<N, K>::discretize(lin, ts);
+        let d = match &made {
+            Ok(d) => d,
+            Err(err) => return Err(err.clone()),
+        };
+        Self::new(*d, output.project(d), max_condition, law)
     }
 }
 

@@ -36,6 +36,11 @@
 //! `Ts = 0.01` s it takes `theta` from about 0.8 (one squaring, 13 terms) to about 0.1 (no
 //! squaring, 8 terms). Below `SERIES_NORM_MAX` it is not applied (`c = 1`). The range in which
 //! the structured hold is used stays the unbalanced `theta <= STRUCTURED_RANGE`.
+//!
+//! **At rest.** A rigid arm linearized at rest without viscous friction in its model (every
+//! model of `model = "reference"`) has `Q = 0`; then every other term of the recurrence is a
+//! zero block and the series is one of `h^2 P` (`W'_(2j) = (h^2 P)^j / (2j)!`).
+//! `velocity_sums_at_rest` skips the zero halves: the same sums bit for bit, half the products.
 
 use nalgebra::SMatrix;
 
@@ -183,17 +188,16 @@ fn balanced_zoh<const N: usize>(
     Some((a, b))
 }
 
-/// The Taylor series of the module comment at `h` with `||Z||_1 = theta <= SERIES_NORM_MAX`.
-/// Inlined into both callers: out of line it costs about 100 instructions more per call on the
-/// 2-DOF arm (its six result blocks go through memory).
+/// The three velocity sums of the series (`sum W'_k`, `sum W'_j / (j+1)`,
+/// `sum W'_j / ((j+1)(j+2))`), terms added until the bound `theta^k / (k+1)!` (the relative
+/// remainder of the worst block after term `k`) is below the tolerance.
 #[inline(always)]
-fn series<const N: usize>(
+fn velocity_sums<const N: usize>(
     p: &Block<N>,
     q: &Block<N>,
-    bq: &Block<N>,
     h: f64,
     theta: f64,
-) -> RigidDiscrete<N> {
+) -> (Block<N>, Block<N>, Block<N>) {
     let identity = Block::<N>::identity();
     // Terms k = 0: U'_0 = 0, W'_0 = I.
     let mut u = Block::<N>::zeros();
@@ -201,8 +205,6 @@ fn series<const N: usize>(
     let mut sum_w = identity; // sum W'_k
     let mut sum_w1 = identity; // sum W'_j / (j+1)
     let mut sum_w2 = identity * 0.5; // sum W'_j / ((j+1)(j+2))
-
-    // bound = theta^k / (k+1)!, the relative remainder of the worst block after term k.
     let mut bound = 1.0;
     let mut k = 0usize;
     while bound > SERIES_TOLERANCE && k < MAX_TERMS {
@@ -218,6 +220,68 @@ fn series<const N: usize>(
         sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
         bound *= theta * r1;
     }
+    (sum_w, sum_w1, sum_w2)
+}
+
+/// `velocity_sums` for `Q = 0`: a rigid arm linearized at rest (`q' = 0`, no viscous
+/// friction in the model), which is every model of `model = "reference"`. Then `W'_k = 0`
+/// for odd `k` and `U'_k = 0` for even `k` (`W'_(2j) = (h^2 P)^j / (2j)!`), so every other
+/// product of the general recurrence multiplies a zero block and every other term adds one.
+/// Skipping them changes no bit: the nonzero blocks are the same expressions of the same
+/// values (`u + w q` is `u` when `w q` is a block of signed zeros, up to the sign of an entry
+/// that is itself zero), a sum never holds `-0` (it starts from `+0` or a nonzero value, and
+/// `+0 + -0 = +0`), and adding a signed zero leaves it as it is. The same number of terms
+/// (the same bound). Half the products on the path `model = "reference"` takes.
+#[inline(always)]
+fn velocity_sums_at_rest<const N: usize>(
+    p: &Block<N>,
+    h: f64,
+    theta: f64,
+) -> (Block<N>, Block<N>, Block<N>) {
+    let identity = Block::<N>::identity();
+    let mut u = Block::<N>::zeros();
+    let mut w = identity;
+    let mut sum_w = identity;
+    let mut sum_w1 = identity;
+    let mut sum_w2 = identity * 0.5;
+    let mut bound = 1.0;
+    let mut k = 0usize;
+    while bound > SERIES_TOLERANCE && k < MAX_TERMS {
+        let step = h * RECIPROCALS[k + 1];
+        k += 1;
+        let r1 = RECIPROCALS[k + 1];
+        if k % 2 == 1 {
+            // U'_k from W'_(k-1); W'_k is zero.
+            u = (w * p) * step;
+        } else {
+            // W'_k from U'_(k-1) (the general `(u + w q) step` with `w = 0`).
+            w = u * step;
+            sum_w += w;
+            sum_w1 += w * r1;
+            sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
+        }
+        bound *= theta * r1;
+    }
+    (sum_w, sum_w1, sum_w2)
+}
+
+/// The Taylor series of the module comment at `h` with `||Z||_1 = theta <= SERIES_NORM_MAX`.
+/// Inlined into both callers: out of line it costs about 100 instructions more per call on the
+/// 2-DOF arm (its six result blocks go through memory).
+#[inline(always)]
+fn series<const N: usize>(
+    p: &Block<N>,
+    q: &Block<N>,
+    bq: &Block<N>,
+    h: f64,
+    theta: f64,
+) -> RigidDiscrete<N> {
+    let identity = Block::<N>::identity();
+    let (sum_w, sum_w1, sum_w2) = if q.iter().all(|v| *v == 0.0) {
+        velocity_sums_at_rest(p, h, theta)
+    } else {
+        velocity_sums(p, q, h, theta)
+    };
     // The position column from the velocity sums (module comment): `A21 = A12 P`,
     // `A11 = I + h^2 sum_w2 P`, as `B2 = A12 Bq` and `B1 = h^2 sum_w2 Bq`.
     let a12 = sum_w1 * h;
@@ -354,6 +418,46 @@ mod tests {
                 "{p_max} {q_max} {h}: {theta} > {best}"
             );
         }
+    }
+
+    /// The at-rest sums are the general recurrence's with `Q = 0` bit for bit, whatever the
+    /// signs of `Q`'s zeros, on 1, 2 and 7 joints, `h` from 1e-4 to 0.05 s, `P` over decades,
+    /// with exact zeros in it, and on both sides of the squaring threshold.
+    #[test]
+    fn the_at_rest_sums_are_the_general_sums_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+        fn check<const N: usize>(rng: &mut ChaCha8Rng, cases: usize) -> usize {
+            let mut compared = 0;
+            for case in 0..cases {
+                let scale = 10f64.powf(rng.random_range(-3.0..4.0));
+                let mut p = Block::<N>::from_fn(|_, _| scale * rng.random_range(-1.0..1.0));
+                match case % 4 {
+                    1 => p[(0, N - 1)] = 0.0,
+                    2 => p = Block::<N>::zeros(),
+                    _ => {}
+                }
+                let q = Block::<N>::from_fn(|_, _| if rng.random::<bool>() { -0.0 } else { 0.0 });
+                let h = 10f64.powf(rng.random_range(-4.0..(0.05f64).log10()));
+                let (p_max, q_max) = column_sums(&p, &q);
+                let theta = balanced_norm(p_max, q_max, h, 0);
+                if theta > SERIES_NORM_MAX {
+                    continue;
+                }
+                let (g0, g1, g2) = velocity_sums(&p, &q, h, theta);
+                let (r0, r1, r2) = velocity_sums_at_rest(&p, h, theta);
+                for (g, r) in [(g0, r0), (g1, r1), (g2, r2)] {
+                    let bits = |m: &Block<N>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&g), bits(&r), "P = {p}, h = {h}");
+                }
+                compared += 1;
+            }
+            compared
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
+        let compared =
+            check::<1>(&mut rng, 3000) + check::<2>(&mut rng, 3000) + check::<7>(&mut rng, 1000);
+        assert!(compared > 3000, "{compared}");
     }
 
     #[test]

@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 
 use super::{AccelJacobian, LaneArm, RigidArm, State};
 use crate::error::{check_positive, Error, Result};
-use crate::lanes::{Libm, TrigSource};
 use crate::lanes::Lane;
+use crate::lanes::{Libm, TrigSource};
 
 /// Parameters of eqs. 83-85. `g2` equals `q02` only by coincidence: they are separate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -76,10 +76,11 @@ impl Arm2 {
         [self.v, self.q01, self.q02, self.g, self.g1, self.g2]
     }
 
-    /// Solves `M x = rhs` for the 2x2 mass matrix (Cramer's rule: a solve, not a stored inverse).
+    /// Solves `M x = rhs` for the 2x2 mass matrix at `cos q2` (Cramer's rule: a solve, not a
+    /// stored inverse).
     #[inline]
-    fn solve_mass(&self, q2: f64, rhs: &Vector2<f64>) -> Vector2<f64> {
-        let [a, b] = Self::solve_entries(self.mass_entries(q2.cos()), [rhs[0], rhs[1]]);
+    fn solve_mass(&self, c2: f64, rhs: &Vector2<f64>) -> Vector2<f64> {
+        let [a, b] = Self::solve_entries(self.mass_entries(c2), [rhs[0], rhs[1]]);
         Vector2::new(a, b)
     }
 
@@ -126,12 +127,89 @@ impl Arm2 {
         ]
     }
 
-    /// `M^-1 X` column by column.
+    /// `M^-1 X` column by column, at `cos q2`.
     #[inline]
-    fn solve_mass_matrix(&self, q2: f64, x: &Matrix2<f64>) -> Matrix2<f64> {
-        let c0 = self.solve_mass(q2, &x.column(0).into_owned());
-        let c1 = self.solve_mass(q2, &x.column(1).into_owned());
+    fn solve_mass_matrix(&self, c2: f64, x: &Matrix2<f64>) -> Matrix2<f64> {
+        let c0 = self.solve_mass(c2, &x.column(0).into_owned());
+        let c1 = self.solve_mass(c2, &x.column(1).into_owned());
         Matrix2::from_columns(&[c0, c1])
+    }
+
+    /// `q''` (eq. 1) from the angles' sines and cosines: the body of `acceleration_lanes`,
+    /// shared with the Jacobians, which have the angles already.
+    #[inline(always)]
+    fn acceleration_from<L: Lane>(
+        &self,
+        (sc1, (s2, c2), c12): ((L, L), (L, L), L),
+        dq: [L; 2],
+        tau: [L; 2],
+    ) -> [L; 2] {
+        let c = self.coriolis_entries(s2, dq);
+        let g = self.gravity_entries(sc1.1, c12);
+        let rhs = [
+            tau[0] - (c[0][0] * dq[0] + c[0][1] * dq[1]) - g[0],
+            tau[1] - (c[1][0] * dq[0] + c[1][1] * dq[1]) - g[1],
+        ];
+        Self::solve_entries(self.mass_entries(c2), rhs)
+    }
+
+    /// The Jacobians of `accel_jacobians` from the sines and cosines of `q1`, `q2` and
+    /// `q1 + q2` at `s.q` (`Angles::at`).
+    #[inline(always)]
+    fn jacobians_from(&self, a: &Angles, s: &State<2>, tau: &Vector2<f64>) -> AccelJacobian<2> {
+        let dq = &s.dq;
+        let b = self.q02;
+        let (s2, c2) = a.q2;
+        let s1 = a.q1.0;
+        let s12 = a.sum.0;
+        let [qdd0, qdd1] =
+            self.acceleration_from((a.q1, a.q2, a.sum.1), [dq[0], dq[1]], [tau[0], tau[1]]);
+        let qdd = Vector2::new(qdd0, qdd1);
+
+        // c(q, q') = C q' = [-b s2 (2 q1' q2' + q2'^2), b s2 q1'^2]
+        let dm_dq2 = Matrix2::new(-2.0 * b * s2, -b * s2, -b * s2, 0.0);
+        let dc_dq2 = Vector2::new(
+            -b * c2 * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]),
+            b * c2 * dq[0] * dq[0],
+        );
+        let dc_ddq = Matrix2::new(
+            -2.0 * b * s2 * dq[1],
+            -2.0 * b * s2 * (dq[0] + dq[1]),
+            2.0 * b * s2 * dq[0],
+            0.0,
+        );
+        let gg1 = self.g1 * self.g;
+        let gg2 = self.g2 * self.g;
+        let dg_dq = Matrix2::new(-gg1 * s1 - gg2 * s12, -gg2 * s12, -gg2 * s12, -gg2 * s12);
+
+        let mut rhs_q = -dg_dq;
+        let col2 = rhs_q.column(1) - dm_dq2 * qdd - dc_dq2;
+        rhs_q.set_column(1, &col2);
+        AccelJacobian {
+            d_q: self.solve_mass_matrix(c2, &rhs_q),
+            d_dq: self.solve_mass_matrix(c2, &(-dc_ddq)),
+            d_tau: self.solve_mass_matrix(c2, &Matrix2::identity()),
+        }
+    }
+}
+
+/// `(sin, cos)` of `q1`, `q2` and `q1 + q2` (the rounded sum, as libm's `cos(q1 + q2)` in the
+/// formulas): every transcendental the arm's scalar formulas read at one position. glibc's
+/// `sincos` gives the bits of its `sin` and `cos`, so sharing them changes no result.
+struct Angles {
+    q1: (f64, f64),
+    q2: (f64, f64),
+    sum: (f64, f64),
+}
+
+impl Angles {
+    #[inline(always)]
+    fn at(q: &Vector2<f64>) -> Self {
+        Self {
+            q1: q[0].sin_cos(),
+            q2: q[1].sin_cos(),
+            sum: (q[0] + q[1]).sin_cos(),
+        }
     }
 }
 
@@ -145,15 +223,9 @@ impl LaneArm<2> for Arm2 {
         tau: [L; 2],
     ) -> [L; 2] {
         let sc1 = T::sin_cos(q[0]);
-        let (s2, c2) = T::sin_cos(q[1]);
-        let c12 = T::cos_sum(q[0], q[1], sc1, (s2, c2));
-        let c = self.coriolis_entries(s2, dq);
-        let g = self.gravity_entries(sc1.1, c12);
-        let rhs = [
-            tau[0] - (c[0][0] * dq[0] + c[0][1] * dq[1]) - g[0],
-            tau[1] - (c[1][0] * dq[0] + c[1][1] * dq[1]) - g[1],
-        ];
-        Self::solve_entries(self.mass_entries(c2), rhs)
+        let sc2 = T::sin_cos(q[1]);
+        let c12 = T::cos_sum(q[0], q[1], sc1, sc2);
+        self.acceleration_from((sc1, sc2, c12), dq, tau)
     }
 }
 
@@ -200,37 +272,19 @@ impl RigidArm<2> for Arm2 {
     /// Analytic Jacobians: `d q''/d q_k = M^-1 (-dM/dq_k q'' - d(C q')/dq_k - dG/dq_k)`,
     /// `d q''/d q' = -M^-1 d(C q')/dq'`, `d q''/d tau = M^-1`. `M`, `C` depend on `q2` only.
     fn accel_jacobians(&self, s: &State<2>, tau: &Vector2<f64>) -> AccelJacobian<2> {
-        let (q, dq) = (&s.q, &s.dq);
-        let b = self.q02;
-        let (s2, c2) = q[1].sin_cos();
-        let s1 = q[0].sin();
-        let s12 = (q[0] + q[1]).sin();
-        let qdd = self.acceleration(s, tau);
+        self.jacobians_from(&Angles::at(&s.q), s, tau)
+    }
 
-        // c(q, q') = C q' = [-b s2 (2 q1' q2' + q2'^2), b s2 q1'^2]
-        let dm_dq2 = Matrix2::new(-2.0 * b * s2, -b * s2, -b * s2, 0.0);
-        let dc_dq2 = Vector2::new(
-            -b * c2 * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]),
-            b * c2 * dq[0] * dq[0],
-        );
-        let dc_ddq = Matrix2::new(
-            -2.0 * b * s2 * dq[1],
-            -2.0 * b * s2 * (dq[0] + dq[1]),
-            2.0 * b * s2 * dq[0],
-            0.0,
-        );
-        let gg1 = self.g1 * self.g;
-        let gg2 = self.g2 * self.g;
-        let dg_dq = Matrix2::new(-gg1 * s1 - gg2 * s12, -gg2 * s12, -gg2 * s12, -gg2 * s12);
-
-        let mut rhs_q = -dg_dq;
-        let col2 = rhs_q.column(1) - dm_dq2 * qdd - dc_dq2;
-        rhs_q.set_column(1, &col2);
-        AccelJacobian {
-            d_q: self.solve_mass_matrix(q[1], &rhs_q),
-            d_dq: self.solve_mass_matrix(q[1], &(-dc_ddq)),
-            d_tau: self.solve_mass_matrix(q[1], &Matrix2::identity()),
-        }
+    /// One set of sines and cosines for `G(q)` and the Jacobians (five libm calls become
+    /// three on every re-linearized step of `model = "reference"` or `"measured"`). Always
+    /// inlined: at rest (`q' = 0`, every `model = "reference"` step) the Coriolis terms fold
+    /// away.
+    #[inline(always)]
+    fn gravity_jacobians(&self, s: &State<2>) -> (Vector2<f64>, AccelJacobian<2>) {
+        let a = Angles::at(&s.q);
+        let [g1, g2] = self.gravity_entries(a.q1.1, a.sum.1);
+        let g = Vector2::new(g1, g2);
+        (g, self.jacobians_from(&a, s, &g))
     }
 
     fn scaled(&self, scale: &BTreeMap<String, f64>) -> Result<Self> {
@@ -296,13 +350,64 @@ mod tests {
         run_on(path, task)
     }
 
+    /// The shared-angle routes equal the calls they replace, bit for bit: `gravity_jacobians`
+    /// is `gravity` then `accel_jacobians`, `equilibrium_linearization` is `equilibrium` then
+    /// `model_linearization`, and `holding_linearization` is `equilibrium`'s input then
+    /// `model_linearization` (glibc's `sincos` gives its `sin` and `cos`).
+    #[test]
+    fn shared_angles_change_no_bit() {
+        use crate::plant::Plant;
+        use rand::{Rng, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+        let arm = Arm2::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(83);
+        let bits = |m: &Matrix2<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let same = |a: &crate::plant::Linearization<2, 2>,
+                    b: &crate::plant::Linearization<2, 2>| {
+            for (x, y) in [
+                (a.a[1][0], b.a[1][0]),
+                (a.a[1][1], b.a[1][1]),
+                (a.b[1], b.b[1]),
+            ] {
+                assert_eq!(bits(&x), bits(&y));
+            }
+        };
+        for k in 0..20_000 {
+            let range = if k % 2 == 0 { 4.0 } else { 400.0 };
+            let mut draw = || rng.random_range(-range..range);
+            let q = Vector2::new(draw(), draw());
+            let dq = if k % 3 == 0 {
+                Vector2::zeros()
+            } else {
+                Vector2::new(draw(), draw())
+            };
+            let st = State::new(q, dq);
+            let g = RigidArm::gravity(&arm, &q);
+            let two_calls = arm.accel_jacobians(&st, &g);
+            let (g_shared, shared) = arm.gravity_jacobians(&st);
+            assert_eq!(g.map(f64::to_bits), g_shared.map(f64::to_bits), "q = {q}");
+            same(&two_calls.linearization(), &shared.linearization());
+
+            let (s, u) = arm.equilibrium(&q);
+            let (s2, u2, lin2) = arm.equilibrium_linearization(&q);
+            assert_eq!((s, u), (s2, u2));
+            same(&arm.model_linearization(&s, &u), &lin2);
+
+            let full = st.full();
+            let u = arm.equilibrium(&q).1;
+            let (u3, lin3) = arm.holding_linearization(&full);
+            assert_eq!(u.map(f64::to_bits), u3.map(f64::to_bits));
+            same(&arm.model_linearization(&full, &u), &lin3);
+        }
+    }
+
     /// `q''` as the scalar arm computed it before its formulas were written over `Lane`
     /// (nalgebra's products and the Cramer solve): the reference of the bit identity.
     fn nalgebra_acceleration(arm: &Arm2, s: &[f64; 6]) -> [f64; 2] {
         let (q, dq) = (Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
         let tau = Vector2::new(s[4], s[5]);
         let rhs = tau - RigidArm::coriolis(arm, &q, &dq) * dq - RigidArm::gravity(arm, &q);
-        let a = arm.solve_mass(s[1], &rhs);
+        let a = arm.solve_mass(s[1].cos(), &rhs);
         [a[0], a[1]]
     }
 

@@ -4,8 +4,8 @@
 //! order; tested below), so the scalar path can take it over when it adopts the lane kernel.
 
 use super::RigidArm;
-use crate::lanes::TrigSource;
 use crate::lanes::Lane;
+use crate::lanes::TrigSource;
 
 #[cfg(doc)]
 use crate::lanes::Libm;
@@ -79,8 +79,8 @@ pub fn rk4_lanes<A: LaneArm<N>, L: Lane, T: TrigSource, const N: usize>(
 mod tests {
     use super::*;
     use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
-    use crate::lanes::{Kernel, Libm};
     use crate::lanes::{run_on, LaneTask, Path};
+    use crate::lanes::{Kernel, Libm};
     use crate::plant::{Arm2, FullState, Plant};
     use nalgebra::{SMatrix, Vector2};
     use std::marker::PhantomData;

@@ -204,6 +204,31 @@ pub trait Plant<const N: usize, const K: usize>:
         self.linearization(s, u)
     }
 
+    /// The equilibrium at link position `q` (`equilibrium`) and the model's linearization
+    /// there (`model_linearization`): what `model = "reference"` asks at every step. Default:
+    /// the two calls; a plant may share their work (the 2-DOF arm computes its sines and
+    /// cosines once instead of twice) and must give the same values.
+    #[inline]
+    fn equilibrium_linearization(
+        &self,
+        q: &SVector<f64, N>,
+    ) -> (FullState<N, K>, SVector<f64, N>, Linearization<N, K>) {
+        let (s, u) = self.equilibrium(q);
+        let lin = self.model_linearization(&s, &u);
+        (s, u, lin)
+    }
+
+    /// The model's linearization at `s` with the input that holds its link position at rest
+    /// (`equilibrium(link(s).q).1`, `G(q)` for a rigid arm), and that input: what
+    /// `model = "measured"` asks with `measured_torque = "gravity"`. Default: the two calls;
+    /// a plant may share their work, with the same values.
+    #[inline]
+    fn holding_linearization(&self, s: &FullState<N, K>) -> (SVector<f64, N>, Linearization<N, K>) {
+        let u = self.equilibrium(&self.link(s).q).1;
+        let lin = self.model_linearization(s, &u);
+        (u, lin)
+    }
+
     /// The RK4 substeps `step` takes over `dt` from `s` when asked for `requested`, or an error
     /// when the plant cannot integrate `dt` stably (checked once before a run). Default:
     /// `requested`.
@@ -272,6 +297,13 @@ pub trait RigidArm<const N: usize>:
     fn potential(&self, q: &SVector<f64, N>) -> f64;
     /// Jacobians of the acceleration at `(q, q', tau)`.
     fn accel_jacobians(&self, s: &State<N>, tau: &SVector<f64, N>) -> AccelJacobian<N>;
+    /// `G(q)` and the Jacobians of the acceleration at `(q, q', G(q))`. Default: `gravity`
+    /// then `accel_jacobians`; an arm may share their work, with the same values.
+    #[inline]
+    fn gravity_jacobians(&self, s: &State<N>) -> (SVector<f64, N>, AccelJacobian<N>) {
+        let g = RigidArm::gravity(self, &s.q);
+        (g, self.accel_jacobians(s, &g))
+    }
     fn scaled(&self, scale: &BTreeMap<String, f64>) -> Result<Self>;
 
     /// `q''` from eq. 1 by a Cholesky solve with the symmetric positive definite `M` (NaN if `M`
@@ -315,6 +347,22 @@ impl<T: RigidArm<N>, const N: usize> Plant<N, 2> for T {
             State::new(*q, SVector::zeros()).full(),
             RigidArm::gravity(self, q),
         )
+    }
+
+    #[inline]
+    fn equilibrium_linearization(
+        &self,
+        q: &SVector<f64, N>,
+    ) -> (FullState<N, 2>, SVector<f64, N>, Linearization<N, 2>) {
+        let rest = State::new(*q, SVector::zeros());
+        let (g, jacobians) = self.gravity_jacobians(&rest);
+        (rest.full(), g, jacobians.linearization())
+    }
+
+    #[inline]
+    fn holding_linearization(&self, s: &FullState<N, 2>) -> (SVector<f64, N>, Linearization<N, 2>) {
+        let (g, jacobians) = self.gravity_jacobians(&State::from_full(s));
+        (g, jacobians.linearization())
     }
 
     #[inline]

@@ -137,7 +137,9 @@ pub fn monte_carlo<'py>(
     )?;
     out.set_item(
         "message",
-        rows.iter().map(|r| r.message.as_str()).collect::<Vec<&str>>(),
+        rows.iter()
+            .map(|r| r.message.as_str())
+            .collect::<Vec<&str>>(),
     )?;
     if record {
         let list = pyo3::types::PyList::empty(py);
