@@ -6,9 +6,9 @@
 //! `<work>` one of
 //! - `prepare`: the 3,001 models along 30 s of paper_main's reference (`model = "reference"`),
 //! - `run_fixed`, `run_reference`, `run_measured`: one closed-loop run of 3,000 steps,
-//! - `step_fixed`, `step_reference`, `step_measured`: `[n]` (default 100,000) `Controller::step` calls on
-//!   recorded inputs (the recording itself costs the same for every `n`: per call = the
-//!   difference between two `n`, divided),
+//! - `step_fixed`, `step_reference`, `step_measured`: `[n]` (default 100,000)
+//!   `Controller::step` calls on recorded inputs (the recording itself costs the same for
+//!   every `n`: per call = the difference between two `n`, divided),
 //! - `panda_step_measured`: `[n]` re-linearized steps of the 7-DOF Panda on the inputs of
 //!   `benches/serial.rs` (a smooth motion about the ready pose),
 //!

@@ -190,14 +190,14 @@ fn balanced_zoh<const N: usize>(
 
 /// The three velocity sums of the series (`sum W'_k`, `sum W'_j / (j+1)`,
 /// `sum W'_j / ((j+1)(j+2))`), terms added until the bound `theta^k / (k+1)!` (the relative
-/// remainder of the worst block after term `k`) is below the tolerance.
+/// remainder of the worst block after term `k`) is below the tolerance, and that `k`.
 #[inline(always)]
 fn velocity_sums<const N: usize>(
     p: &Block<N>,
     q: &Block<N>,
     h: f64,
     theta: f64,
-) -> (Block<N>, Block<N>, Block<N>) {
+) -> (Block<N>, Block<N>, Block<N>, usize) {
     let identity = Block::<N>::identity();
     // Terms k = 0: U'_0 = 0, W'_0 = I.
     let mut u = Block::<N>::zeros();
@@ -220,24 +220,28 @@ fn velocity_sums<const N: usize>(
         sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
         bound *= theta * r1;
     }
-    (sum_w, sum_w1, sum_w2)
+    (sum_w, sum_w1, sum_w2, k)
 }
 
-/// `velocity_sums` for `Q = 0`: a rigid arm linearized at rest (`q' = 0`, no viscous
-/// friction in the model), which is every model of `model = "reference"`. Then `W'_k = 0`
-/// for odd `k` and `U'_k = 0` for even `k` (`W'_(2j) = (h^2 P)^j / (2j)!`), so every other
-/// product of the general recurrence multiplies a zero block and every other term adds one.
-/// Skipping them changes no bit: the nonzero blocks are the same expressions of the same
-/// values (`u + w q` is `u` when `w q` is a block of signed zeros, up to the sign of an entry
-/// that is itself zero), a sum never holds `-0` (it starts from `+0` or a nonzero value, and
-/// `+0 + -0 = +0`), and adding a signed zero leaves it as it is. The same number of terms
-/// (the same bound). Half the products on the path `model = "reference"` takes.
+/// `velocity_sums` for `Q = 0`: a rigid arm linearized at rest (`q' = 0`) with no friction
+/// in its model, which is every `model = "reference"` model of the 2-DOF arm (a serial arm
+/// with smooth Coulomb friction has `Q != 0` at rest and takes the general loop). Then
+/// `W'_k = 0` for odd `k` and `U'_k = 0` for even `k` (`W'_(2j) = (h^2 P)^j / (2j)!`), so
+/// every other product of the general recurrence multiplies a zero block and every other term
+/// adds one. Skipping them changes no bit. The blocks the general loop computes are, entry by
+/// entry, those computed here or zeros, and they differ at most in the sign of an entry that
+/// is zero (`u + w q` is `u` when `w q` is a block of signed zeros, but `-0 + +0 = +0`); such
+/// a sign carries into later products only as the sign of a zero term, since every entry is
+/// finite (`rigid_zoh` refuses non-finite input, and `theta` bounds every block). The sums
+/// never hold `-0` (they start from `+0` or a nonzero value, and `x + -0 = x`, `+0 + -0 =
+/// +0`), so adding a signed zero leaves them as they are, and the nonzero terms are the same.
+/// The same number of terms (the same bound). Half the products of the general loop.
 #[inline(always)]
 fn velocity_sums_at_rest<const N: usize>(
     p: &Block<N>,
     h: f64,
     theta: f64,
-) -> (Block<N>, Block<N>, Block<N>) {
+) -> (Block<N>, Block<N>, Block<N>, usize) {
     let identity = Block::<N>::identity();
     let mut u = Block::<N>::zeros();
     let mut w = identity;
@@ -262,7 +266,7 @@ fn velocity_sums_at_rest<const N: usize>(
         }
         bound *= theta * r1;
     }
-    (sum_w, sum_w1, sum_w2)
+    (sum_w, sum_w1, sum_w2, k)
 }
 
 /// The Taylor series of the module comment at `h` with `||Z||_1 = theta <= SERIES_NORM_MAX`.
@@ -277,7 +281,7 @@ fn series<const N: usize>(
     theta: f64,
 ) -> RigidDiscrete<N> {
     let identity = Block::<N>::identity();
-    let (sum_w, sum_w1, sum_w2) = if q.iter().all(|v| *v == 0.0) {
+    let (sum_w, sum_w1, sum_w2, _) = if q.iter().all(|v| *v == 0.0) {
         velocity_sums_at_rest(p, h, theta)
     } else {
         velocity_sums(p, q, h, theta)
@@ -420,44 +424,69 @@ mod tests {
         }
     }
 
-    /// The at-rest sums are the general recurrence's with `Q = 0` bit for bit, whatever the
-    /// signs of `Q`'s zeros, on 1, 2 and 7 joints, `h` from 1e-4 to 0.05 s, `P` over decades,
-    /// with exact zeros in it, and on both sides of the squaring threshold.
+    /// The at-rest sums are the general recurrence's with `Q = 0` bit for bit, with the same
+    /// number of terms, whatever the signs of `Q`'s zeros: 1, 2 and 7 joints, `h` from 1e-4 to
+    /// 0.05 s, `P` over decades, with `+0` and `-0` entries, and `P = 0`; the cases whose norm
+    /// needs squarings are compared on the balanced, halved inputs `balanced_zoh` sums.
     #[test]
     fn the_at_rest_sums_are_the_general_sums_bit_for_bit() {
         use rand::{Rng, SeedableRng};
         use rand_chacha::ChaCha8Rng;
-        fn check<const N: usize>(rng: &mut ChaCha8Rng, cases: usize) -> usize {
-            let mut compared = 0;
+        fn check<const N: usize>(rng: &mut ChaCha8Rng, cases: usize) -> [usize; 2] {
+            let mut compared = [0, 0];
             for case in 0..cases {
-                let scale = 10f64.powf(rng.random_range(-3.0..4.0));
+                let scale = 10f64.powf(rng.random_range(-3.0..5.0));
                 let mut p = Block::<N>::from_fn(|_, _| scale * rng.random_range(-1.0..1.0));
                 match case % 4 {
-                    1 => p[(0, N - 1)] = 0.0,
-                    2 => p = Block::<N>::zeros(),
+                    1 => {
+                        p[(0, N - 1)] = 0.0;
+                        p[(N - 1, 0)] = -0.0;
+                    }
+                    2 => p = Block::<N>::from_fn(|i, j| if (i + j) % 2 == 0 { -0.0 } else { 0.0 }),
                     _ => {}
                 }
                 let q = Block::<N>::from_fn(|_, _| if rng.random::<bool>() { -0.0 } else { 0.0 });
                 let h = 10f64.powf(rng.random_range(-4.0..(0.05f64).log10()));
                 let (p_max, q_max) = column_sums(&p, &q);
                 let theta = balanced_norm(p_max, q_max, h, 0);
-                if theta > SERIES_NORM_MAX {
+                // The inputs `series` gets: directly, or balanced and halved (`balanced_zoh`).
+                let (p, q, h, theta, balanced) = if theta <= SERIES_NORM_MAX {
+                    (p, q, h, theta, 0)
+                } else if theta <= STRUCTURED_RANGE {
+                    let (m, mut theta) = balance(p_max, q_max, h);
+                    let c = power_of_two(m);
+                    let mut hs = h / c;
+                    while theta > SERIES_NORM_MAX {
+                        hs *= 0.5;
+                        theta *= 0.5;
+                    }
+                    (p * (c * c), q * c, hs, theta, 1)
+                } else {
                     continue;
-                }
-                let (g0, g1, g2) = velocity_sums(&p, &q, h, theta);
-                let (r0, r1, r2) = velocity_sums_at_rest(&p, h, theta);
+                };
+                let (g0, g1, g2, gk) = velocity_sums(&p, &q, h, theta);
+                let (r0, r1, r2, rk) = velocity_sums_at_rest(&p, h, theta);
+                assert_eq!(gk, rk, "P = {p}, h = {h}");
                 for (g, r) in [(g0, r0), (g1, r1), (g2, r2)] {
                     let bits = |m: &Block<N>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&g), bits(&r), "P = {p}, h = {h}");
                 }
-                compared += 1;
+                compared[balanced] += 1;
             }
             compared
         }
         let mut rng = ChaCha8Rng::seed_from_u64(18);
-        let compared =
-            check::<1>(&mut rng, 3000) + check::<2>(&mut rng, 3000) + check::<7>(&mut rng, 1000);
-        assert!(compared > 3000, "{compared}");
+        let [direct, balanced] = [
+            check::<1>(&mut rng, 3000),
+            check::<2>(&mut rng, 3000),
+            check::<7>(&mut rng, 1000),
+        ]
+        .iter()
+        .fold([0, 0], |acc, c| [acc[0] + c[0], acc[1] + c[1]]);
+        assert!(
+            direct > 2000 && balanced > 500,
+            "{direct} direct, {balanced} balanced"
+        );
     }
 
     #[test]

@@ -276,9 +276,9 @@ impl RigidArm<2> for Arm2 {
     }
 
     /// One set of sines and cosines for `G(q)` and the Jacobians (five libm calls become
-    /// three on every re-linearized step of `model = "reference"` or `"measured"`). Always
-    /// inlined: at rest (`q' = 0`, every `model = "reference"` step) the Coriolis terms fold
-    /// away.
+    /// three on every re-linearized step of `model = "reference"`, and of `"measured"` with
+    /// `measured_torque = "gravity"`). Always inlined: left to the compiler, it was not, and the
+    /// reference step took 83 more instructions (callgrind).
     #[inline(always)]
     fn gravity_jacobians(&self, s: &State<2>) -> (Vector2<f64>, AccelJacobian<2>) {
         let a = Angles::at(&s.q);
@@ -350,20 +350,67 @@ mod tests {
         run_on(path, task)
     }
 
-    /// The shared-angle routes equal the calls they replace, bit for bit: `gravity_jacobians`
-    /// is `gravity` then `accel_jacobians`, `equilibrium_linearization` is `equilibrium` then
-    /// `model_linearization`, and `holding_linearization` is `equilibrium`'s input then
-    /// `model_linearization` (glibc's `sincos` gives its `sin` and `cos`).
+    /// The Jacobians as `accel_jacobians` computed them before the angles were shared
+    /// (separate `sin`/`cos` calls, `q''` through `acceleration`, `M^-1` at `cos q2` per
+    /// column): the independent reference of `shared_angles_change_no_bit`.
+    fn separate_calls_jacobians(arm: &Arm2, s: &State<2>, tau: &Vector2<f64>) -> AccelJacobian<2> {
+        let (q, dq) = (&s.q, &s.dq);
+        let b = arm.q02;
+        let (s2, c2) = (q[1].sin(), q[1].cos());
+        let s1 = q[0].sin();
+        let s12 = (q[0] + q[1]).sin();
+        let qdd = RigidArm::acceleration(arm, s, tau);
+        let dm_dq2 = Matrix2::new(-2.0 * b * s2, -b * s2, -b * s2, 0.0);
+        let dc_dq2 = Vector2::new(
+            -b * c2 * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]),
+            b * c2 * dq[0] * dq[0],
+        );
+        let dc_ddq = Matrix2::new(
+            -2.0 * b * s2 * dq[1],
+            -2.0 * b * s2 * (dq[0] + dq[1]),
+            2.0 * b * s2 * dq[0],
+            0.0,
+        );
+        let (gg1, gg2) = (arm.g1 * arm.g, arm.g2 * arm.g);
+        let dg_dq = Matrix2::new(-gg1 * s1 - gg2 * s12, -gg2 * s12, -gg2 * s12, -gg2 * s12);
+        let mut rhs_q = -dg_dq;
+        let col2 = rhs_q.column(1) - dm_dq2 * qdd - dc_dq2;
+        rhs_q.set_column(1, &col2);
+        let solve = |x: &Matrix2<f64>| {
+            let c = |j: usize| arm.solve_mass(q[1].cos(), &x.column(j).into_owned());
+            Matrix2::from_columns(&[c(0), c(1)])
+        };
+        AccelJacobian {
+            d_q: solve(&rhs_q),
+            d_dq: solve(&(-dc_ddq)),
+            d_tau: solve(&Matrix2::identity()),
+        }
+    }
+
+    /// The shared-angle routes equal the separate calls they replace, bit for bit (NaN as
+    /// NaN): `accel_jacobians` and `gravity_jacobians` equal `separate_calls_jacobians` (and
+    /// `gravity`), `equilibrium_linearization` is `equilibrium` then `model_linearization`,
+    /// `holding_linearization` is `equilibrium`'s input then `model_linearization`. Random
+    /// states (positions within 4 and 400 rad, velocities or rest) and special angles (signed
+    /// zeros, multiples of pi, huge, infinite, NaN); glibc's `sincos` gives its `sin` and `cos`.
     #[test]
     fn shared_angles_change_no_bit() {
-        use crate::plant::Plant;
+        use crate::plant::{Linearization, Plant};
         use rand::{Rng, SeedableRng};
         use rand_chacha::ChaCha8Rng;
         let arm = Arm2::default();
         let mut rng = ChaCha8Rng::seed_from_u64(83);
-        let bits = |m: &Matrix2<f64>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        let same = |a: &crate::plant::Linearization<2, 2>,
-                    b: &crate::plant::Linearization<2, 2>| {
+        let bits = |m: &Matrix2<f64>| {
+            m.iter()
+                .map(|v| if v.is_nan() { u64::MAX } else { v.to_bits() })
+                .collect::<Vec<_>>()
+        };
+        let same_jacobians = |a: &AccelJacobian<2>, b: &AccelJacobian<2>, at: &State<2>| {
+            for (x, y) in [(a.d_q, b.d_q), (a.d_dq, b.d_dq), (a.d_tau, b.d_tau)] {
+                assert_eq!(bits(&x), bits(&y), "at {at:?}");
+            }
+        };
+        let same = |a: &Linearization<2, 2>, b: &Linearization<2, 2>| {
             for (x, y) in [
                 (a.a[1][0], b.a[1][0]),
                 (a.a[1][1], b.a[1][1]),
@@ -372,6 +419,30 @@ mod tests {
                 assert_eq!(bits(&x), bits(&y));
             }
         };
+        let pi = std::f64::consts::PI;
+        let special = [
+            0.0,
+            -0.0,
+            pi,
+            -pi,
+            0.5 * pi,
+            1.5 * pi,
+            1e-300,
+            -5e-324,
+            1e5,
+            -3e7,
+            1e22,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut states: Vec<State<2>> = Vec::new();
+        for a in special {
+            for b in special {
+                states.push(State::new(Vector2::new(a, b), Vector2::zeros()));
+                states.push(State::new(Vector2::new(a, b), Vector2::new(-0.0, 0.3)));
+            }
+        }
         for k in 0..20_000 {
             let range = if k % 2 == 0 { 4.0 } else { 400.0 };
             let mut draw = || rng.random_range(-range..range);
@@ -381,22 +452,28 @@ mod tests {
             } else {
                 Vector2::new(draw(), draw())
             };
-            let st = State::new(q, dq);
+            states.push(State::new(q, dq));
+        }
+        for st in &states {
+            let q = st.q;
             let g = RigidArm::gravity(&arm, &q);
-            let two_calls = arm.accel_jacobians(&st, &g);
-            let (g_shared, shared) = arm.gravity_jacobians(&st);
-            assert_eq!(g.map(f64::to_bits), g_shared.map(f64::to_bits), "q = {q}");
-            same(&two_calls.linearization(), &shared.linearization());
-
+            let reference = separate_calls_jacobians(&arm, st, &g);
+            same_jacobians(&reference, &arm.accel_jacobians(st, &g), st);
+            let (g_shared, shared) = arm.gravity_jacobians(st);
+            let nan_as_nan = |v: f64| if v.is_nan() { u64::MAX } else { v.to_bits() };
+            assert_eq!(g.map(nan_as_nan), g_shared.map(nan_as_nan), "at {st:?}");
+            same_jacobians(&reference, &shared, st);
+            if !q.iter().all(|v| v.is_finite()) {
+                continue;
+            }
             let (s, u) = arm.equilibrium(&q);
             let (s2, u2, lin2) = arm.equilibrium_linearization(&q);
             assert_eq!((s, u), (s2, u2));
             same(&arm.model_linearization(&s, &u), &lin2);
-
             let full = st.full();
             let u = arm.equilibrium(&q).1;
             let (u3, lin3) = arm.holding_linearization(&full);
-            assert_eq!(u.map(f64::to_bits), u3.map(f64::to_bits));
+            assert_eq!(u.map(|v| v.to_bits()), u3.map(|v| v.to_bits()));
             same(&arm.model_linearization(&full, &u), &lin3);
         }
     }

@@ -207,7 +207,8 @@ pub trait Plant<const N: usize, const K: usize>:
     /// The equilibrium at link position `q` (`equilibrium`) and the model's linearization
     /// there (`model_linearization`): what `model = "reference"` asks at every step. Default:
     /// the two calls; a plant may share their work (the 2-DOF arm computes its sines and
-    /// cosines once instead of twice) and must give the same values.
+    /// cosines once instead of twice) and must give the same bits (a saved controller's model
+    /// is remade through `model_linearization`, and `analysis` pairs the two routes).
     #[inline]
     fn equilibrium_linearization(
         &self,
@@ -221,7 +222,7 @@ pub trait Plant<const N: usize, const K: usize>:
     /// The model's linearization at `s` with the input that holds its link position at rest
     /// (`equilibrium(link(s).q).1`, `G(q)` for a rigid arm), and that input: what
     /// `model = "measured"` asks with `measured_torque = "gravity"`. Default: the two calls;
-    /// a plant may share their work, with the same values.
+    /// a plant may share their work, with the same bits.
     #[inline]
     fn holding_linearization(&self, s: &FullState<N, K>) -> (SVector<f64, N>, Linearization<N, K>) {
         let u = self.equilibrium(&self.link(s).q).1;
@@ -298,7 +299,7 @@ pub trait RigidArm<const N: usize>:
     /// Jacobians of the acceleration at `(q, q', tau)`.
     fn accel_jacobians(&self, s: &State<N>, tau: &SVector<f64, N>) -> AccelJacobian<N>;
     /// `G(q)` and the Jacobians of the acceleration at `(q, q', G(q))`. Default: `gravity`
-    /// then `accel_jacobians`; an arm may share their work, with the same values.
+    /// then `accel_jacobians`; an arm may share their work, with the same bits.
     #[inline]
     fn gravity_jacobians(&self, s: &State<N>) -> (SVector<f64, N>, AccelJacobian<N>) {
         let g = RigidArm::gravity(self, &s.q);

@@ -129,3 +129,44 @@ fn runs_are_bit_identical_across_repeats_and_thread_counts() {
         assert_eq!(one[0].metrics, a.metrics);
     }
 }
+
+/// `Controller::step` re-linearizing by itself (`model = "reference"`: its own model at every
+/// step, `ModelSource::at_reference`) gives the torques of `simulate`, which streams the same
+/// models from `reference_model` into `step_with_model`, bit for bit, on the recorded states.
+/// Every law of the stable preset, 20 s of the main reference with torque noise.
+#[test]
+fn a_self_linearizing_step_equals_simulate_bit_for_bit() {
+    use crate::config::ModelMode;
+    use crate::State;
+    use nalgebra::Vector2;
+    let sc = super::sin_cos(r#""duration": 20.0, "torque_noise_sigma": 0.025"#);
+    for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+        let c = Controller::new(Arm2::default(), ControllerConfig::stable(method)).unwrap();
+        assert_eq!(c.config().shared.model, ModelMode::Reference);
+        let res = simulate(&c, &sc, 5, true).unwrap();
+        assert!(res.success, "{}", res.message);
+        let t = res.trajectory.unwrap();
+        let mut stepped = c.clone();
+        let steps = t.tau.len() / 2;
+        assert_eq!(steps, 2000);
+        for k in 0..steps {
+            let s = State::new(
+                Vector2::new(t.q[2 * k], t.q[2 * k + 1]),
+                Vector2::new(t.dq[2 * k], t.dq[2 * k + 1]),
+            );
+            let out = stepped
+                .step(
+                    &s.full(),
+                    &sc.reference_at::<2>(k),
+                    &sc.reference_at::<2>(k + 1),
+                )
+                .unwrap();
+            assert_eq!(
+                [out.tau[0].to_bits(), out.tau[1].to_bits()],
+                [t.tau[2 * k].to_bits(), t.tau[2 * k + 1].to_bits()],
+                "{} step {k}",
+                method.name()
+            );
+        }
+    }
+}
