@@ -13,6 +13,8 @@ Cases (every law):
   linearization per call) and ``model="measured"``.
 
 Usage: python benches/bench_python.py [--repeats R] [--calls C] [--laws ditsmc,aditsmc,ditsmpc]
+[--simulate-only]. Two builds compare by running this script alternately in their virtual
+environments (BENCHMARKS.md, "Issue 11's 2-DOF re-linearized step, session 11").
 The whole ``simulate`` call is timed: scenario to JSON, validation, the models, the loop, the
 arrays and the result object.
 """
@@ -96,6 +98,7 @@ def main() -> None:
     p.add_argument("--calls", type=int, default=2000, help="Controller.step calls per batch")
     p.add_argument("--batches", type=int, default=50, help="batches of Controller.step calls (median)")
     p.add_argument("--laws", default=",".join(LAWS))
+    p.add_argument("--simulate-only", action="store_true", help="skip the Controller.step cases")
     a = p.parse_args()
     laws = [x for x in a.laws.split(",") if x]
 
@@ -115,6 +118,8 @@ def main() -> None:
             print(f"{law + ' ' + name:42} {med * 1e3:8.2f} ms {min(t) * 1e3:7.2f} ms {max(t) * 1e3:7.2f} ms"
                   f"   target <= {target * 1e3:.0f} ms {flag}")
     print()
+    if a.simulate_only:
+        return
     inputs = {law: recorded_inputs(law, 1000) for law in laws}
     overhead = time_loop_overhead(inputs[laws[0]], a.calls, a.batches)
     for law in laws:
