@@ -188,23 +188,49 @@ fn balanced_zoh<const N: usize>(
     Some((a, b))
 }
 
-/// The three velocity sums of the series (`sum W'_k`, `sum W'_j / (j+1)`,
-/// `sum W'_j / ((j+1)(j+2))`), terms added until the bound `theta^k / (k+1)!` (the relative
-/// remainder of the worst block after term `k`) is below the tolerance, and that `k`.
+/// The series' three velocity sums, `sum W'_k`, `sum W'_j / (j+1)` and
+/// `sum W'_j / ((j+1)(j+2))`.
+struct VelocitySums<const N: usize> {
+    w: Block<N>,
+    w1: Block<N>,
+    w2: Block<N>,
+}
+
+impl<const N: usize> VelocitySums<N> {
+    /// The sums of the term `k = 0` (`W'_0 = I`).
+    #[inline(always)]
+    fn first() -> Self {
+        let identity = Block::<N>::identity();
+        Self {
+            w: identity,
+            w1: identity,
+            w2: identity * 0.5,
+        }
+    }
+
+    /// Adds the term `W'_k`, `k >= 1`.
+    #[inline(always)]
+    fn add(&mut self, w: &Block<N>, k: usize) {
+        let r1 = RECIPROCALS[k + 1];
+        self.w += w;
+        self.w1 += w * r1;
+        self.w2 += w * (r1 * RECIPROCALS[k + 2]);
+    }
+}
+
+/// The velocity sums, terms added until the bound `theta^k / (k+1)!` (the relative remainder
+/// of the worst block after term `k`) is below the tolerance, and that `k`.
 #[inline(always)]
 fn velocity_sums<const N: usize>(
     p: &Block<N>,
     q: &Block<N>,
     h: f64,
     theta: f64,
-) -> (Block<N>, Block<N>, Block<N>, usize) {
-    let identity = Block::<N>::identity();
+) -> (VelocitySums<N>, usize) {
     // Terms k = 0: U'_0 = 0, W'_0 = I.
     let mut u = Block::<N>::zeros();
-    let mut w = identity;
-    let mut sum_w = identity; // sum W'_k
-    let mut sum_w1 = identity; // sum W'_j / (j+1)
-    let mut sum_w2 = identity * 0.5; // sum W'_j / ((j+1)(j+2))
+    let mut w = Block::<N>::identity();
+    let mut sums = VelocitySums::first();
     let mut bound = 1.0;
     let mut k = 0usize;
     while bound > SERIES_TOLERANCE && k < MAX_TERMS {
@@ -214,13 +240,10 @@ fn velocity_sums<const N: usize>(
         u = u_next;
         w = w_next;
         k += 1;
-        let r1 = RECIPROCALS[k + 1];
-        sum_w += w;
-        sum_w1 += w * r1;
-        sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
-        bound *= theta * r1;
+        sums.add(&w, k);
+        bound *= theta * RECIPROCALS[k + 1];
     }
-    (sum_w, sum_w1, sum_w2, k)
+    (sums, k)
 }
 
 /// `velocity_sums` for `Q = 0`: a rigid arm linearized at rest (`q' = 0`) with no friction
@@ -241,32 +264,26 @@ fn velocity_sums_at_rest<const N: usize>(
     p: &Block<N>,
     h: f64,
     theta: f64,
-) -> (Block<N>, Block<N>, Block<N>, usize) {
-    let identity = Block::<N>::identity();
+) -> (VelocitySums<N>, usize) {
     let mut u = Block::<N>::zeros();
-    let mut w = identity;
-    let mut sum_w = identity;
-    let mut sum_w1 = identity;
-    let mut sum_w2 = identity * 0.5;
+    let mut w = Block::<N>::identity();
+    let mut sums = VelocitySums::first();
     let mut bound = 1.0;
     let mut k = 0usize;
     while bound > SERIES_TOLERANCE && k < MAX_TERMS {
         let step = h * RECIPROCALS[k + 1];
         k += 1;
-        let r1 = RECIPROCALS[k + 1];
         if k % 2 == 1 {
             // U'_k from W'_(k-1); W'_k is zero.
             u = (w * p) * step;
         } else {
             // W'_k from U'_(k-1) (the general `(u + w q) step` with `w = 0`).
             w = u * step;
-            sum_w += w;
-            sum_w1 += w * r1;
-            sum_w2 += w * (r1 * RECIPROCALS[k + 2]);
+            sums.add(&w, k);
         }
-        bound *= theta * r1;
+        bound *= theta * RECIPROCALS[k + 1];
     }
-    (sum_w, sum_w1, sum_w2, k)
+    (sums, k)
 }
 
 /// The Taylor series of the module comment at `h` with `||Z||_1 = theta <= SERIES_NORM_MAX`.
@@ -281,11 +298,16 @@ fn series<const N: usize>(
     theta: f64,
 ) -> RigidDiscrete<N> {
     let identity = Block::<N>::identity();
-    let (sum_w, sum_w1, sum_w2, _) = if q.iter().all(|v| *v == 0.0) {
+    let (sums, _) = if q.iter().all(|v| *v == 0.0) {
         velocity_sums_at_rest(p, h, theta)
     } else {
         velocity_sums(p, q, h, theta)
     };
+    let VelocitySums {
+        w: sum_w,
+        w1: sum_w1,
+        w2: sum_w2,
+    } = sums;
     // The position column from the velocity sums (module comment): `A21 = A12 P`,
     // `A11 = I + h^2 sum_w2 P`, as `B2 = A12 Bq` and `B1 = h^2 sum_w2 Bq`.
     let a12 = sum_w1 * h;
@@ -464,10 +486,10 @@ mod tests {
                 } else {
                     continue;
                 };
-                let (g0, g1, g2, gk) = velocity_sums(&p, &q, h, theta);
-                let (r0, r1, r2, rk) = velocity_sums_at_rest(&p, h, theta);
+                let (g, gk) = velocity_sums(&p, &q, h, theta);
+                let (r, rk) = velocity_sums_at_rest(&p, h, theta);
                 assert_eq!(gk, rk, "P = {p}, h = {h}");
-                for (g, r) in [(g0, r0), (g1, r1), (g2, r2)] {
+                for (g, r) in [(g.w, r.w), (g.w1, r.w1), (g.w2, r.w2)] {
                     let bits = |m: &Block<N>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&g), bits(&r), "P = {p}, h = {h}");
                 }
