@@ -40,7 +40,7 @@
 //! **At rest.** A rigid arm linearized at rest without viscous friction in its model (every
 //! model of `model = "reference"`) has `Q = 0`; then every other term of the recurrence is a
 //! zero block and the series is one of `h^2 P` (`W'_(2j) = (h^2 P)^j / (2j)!`).
-//! `velocity_sums_at_rest` skips the zero halves: the same sums bit for bit, half the products.
+//! `velocity_sums::<N, true>` skips the zero halves: the same sums bit for bit, half the products.
 
 use nalgebra::SMatrix;
 
@@ -220,8 +220,23 @@ impl<const N: usize> VelocitySums<N> {
 
 /// The velocity sums, terms added until the bound `theta^k / (k+1)!` (the relative remainder
 /// of the worst block after term `k`) is below the tolerance, and that `k`.
+///
+/// With `AT_REST` (for `Q = 0`; `q` is then not read): a rigid arm linearized at rest
+/// (`q' = 0`) with no friction in its model, which is every `model = "reference"` model of the
+/// 2-DOF arm (a serial arm with smooth Coulomb friction has `Q != 0` at rest and takes the
+/// general loop). Then `W'_k = 0` for odd `k` and `U'_k = 0` for even `k`
+/// (`W'_(2j) = (h^2 P)^j / (2j)!`), so every other product of the general recurrence
+/// multiplies a zero block and every other term adds one. Skipping them changes no bit. The
+/// blocks the general loop computes are, entry by entry, those computed at rest or zeros, and
+/// they differ at most in the sign of an entry that is zero (`u + w q` is `u` when `w q` is a
+/// block of signed zeros, but `-0 + +0 = +0`); such a sign carries into later products only as
+/// the sign of a zero term, since every entry is finite (`rigid_zoh` refuses non-finite input,
+/// and `theta` bounds every block). The sums never hold `-0` (they start from `+0` or a nonzero
+/// value, and `x + -0 = x`, `+0 + -0 = +0`), so adding a signed zero leaves them as they are,
+/// and the nonzero terms are the same. The same number of terms (the same bound). Half the
+/// products of the general loop.
 #[inline(always)]
-fn velocity_sums<const N: usize>(
+fn velocity_sums<const N: usize, const AT_REST: bool>(
     p: &Block<N>,
     q: &Block<N>,
     h: f64,
@@ -235,45 +250,13 @@ fn velocity_sums<const N: usize>(
     let mut k = 0usize;
     while bound > SERIES_TOLERANCE && k < MAX_TERMS {
         let step = h * RECIPROCALS[k + 1];
-        let u_next = (w * p) * step;
-        let w_next = (u + w * q) * step;
-        u = u_next;
-        w = w_next;
         k += 1;
-        sums.add(&w, k);
-        bound *= theta * RECIPROCALS[k + 1];
-    }
-    (sums, k)
-}
-
-/// `velocity_sums` for `Q = 0`: a rigid arm linearized at rest (`q' = 0`) with no friction
-/// in its model, which is every `model = "reference"` model of the 2-DOF arm (a serial arm
-/// with smooth Coulomb friction has `Q != 0` at rest and takes the general loop). Then
-/// `W'_k = 0` for odd `k` and `U'_k = 0` for even `k` (`W'_(2j) = (h^2 P)^j / (2j)!`), so
-/// every other product of the general recurrence multiplies a zero block and every other term
-/// adds one. Skipping them changes no bit. The blocks the general loop computes are, entry by
-/// entry, those computed here or zeros, and they differ at most in the sign of an entry that
-/// is zero (`u + w q` is `u` when `w q` is a block of signed zeros, but `-0 + +0 = +0`); such
-/// a sign carries into later products only as the sign of a zero term, since every entry is
-/// finite (`rigid_zoh` refuses non-finite input, and `theta` bounds every block). The sums
-/// never hold `-0` (they start from `+0` or a nonzero value, and `x + -0 = x`, `+0 + -0 =
-/// +0`), so adding a signed zero leaves them as they are, and the nonzero terms are the same.
-/// The same number of terms (the same bound). Half the products of the general loop.
-#[inline(always)]
-fn velocity_sums_at_rest<const N: usize>(
-    p: &Block<N>,
-    h: f64,
-    theta: f64,
-) -> (VelocitySums<N>, usize) {
-    let mut u = Block::<N>::zeros();
-    let mut w = Block::<N>::identity();
-    let mut sums = VelocitySums::first();
-    let mut bound = 1.0;
-    let mut k = 0usize;
-    while bound > SERIES_TOLERANCE && k < MAX_TERMS {
-        let step = h * RECIPROCALS[k + 1];
-        k += 1;
-        if k % 2 == 1 {
+        if !AT_REST {
+            let u_next = (w * p) * step;
+            w = (u + w * q) * step;
+            u = u_next;
+            sums.add(&w, k);
+        } else if k % 2 == 1 {
             // U'_k from W'_(k-1); W'_k is zero.
             u = (w * p) * step;
         } else {
@@ -299,9 +282,9 @@ fn series<const N: usize>(
 ) -> RigidDiscrete<N> {
     let identity = Block::<N>::identity();
     let (sums, _) = if q.iter().all(|v| *v == 0.0) {
-        velocity_sums_at_rest(p, h, theta)
+        velocity_sums::<N, true>(p, q, h, theta)
     } else {
-        velocity_sums(p, q, h, theta)
+        velocity_sums::<N, false>(p, q, h, theta)
     };
     let VelocitySums {
         w: sum_w,
@@ -486,8 +469,8 @@ mod tests {
                 } else {
                     continue;
                 };
-                let (g, gk) = velocity_sums(&p, &q, h, theta);
-                let (r, rk) = velocity_sums_at_rest(&p, h, theta);
+                let (g, gk) = velocity_sums::<N, false>(&p, &q, h, theta);
+                let (r, rk) = velocity_sums::<N, true>(&p, &q, h, theta);
                 assert_eq!(gk, rk, "P = {p}, h = {h}");
                 for (g, r) in [(g.w, r.w), (g.w1, r.w1), (g.w2, r.w2)] {
                     let bits = |m: &Block<N>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();

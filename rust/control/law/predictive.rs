@@ -495,30 +495,32 @@ mod tests {
         m
     }
 
-    /// One random gain problem: case `case` of a sweep over horizons, move blocking,
-    /// `lambda1`, `Y` (zero to 1e200) and the kinds of `random_cb`.
-    struct Case<const N: usize> {
-        nh: usize,
-        nc: usize,
-        lambda1: f64,
-        y: f64,
-        horizon: PredictiveHorizon,
-        cb: SMatrix<f64, N, N>,
-    }
+    /// One random gain problem, `(nh, nc, lambda1, y, horizon, cb)`: case `case` of a sweep
+    /// over horizons `nh`, move blocking `nc`, `lambda1`, `Y` (zero to 1e200) and the kinds of
+    /// `random_cb`.
+    type Case<const N: usize> = (
+        usize,
+        usize,
+        f64,
+        f64,
+        PredictiveHorizon,
+        SMatrix<f64, N, N>,
+    );
 
     fn draw_case<const N: usize>(case: usize, rng: &mut ChaCha8Rng) -> Case<N> {
         let nh = [1usize, 2, 3, 10, 25][case % 5];
         let nc = 1 + rng.random_range(0..nh);
         let lambda1 = [0.975, 1.0, 0.3, 7.5][case / 5 % 4];
         let y = [0.0, 1e-300, 1e-12, 1e-3, 1.0, 4500.0, 1e200][case / 20 % 7];
-        Case {
+        let horizon = PredictiveHorizon::blocked(nh, nc, lambda1, y);
+        (
             nh,
             nc,
             lambda1,
             y,
-            horizon: PredictiveHorizon::blocked(nh, nc, lambda1, y),
-            cb: random_cb::<N>(rng, (case / 140 % 6) as u32),
-        }
+            horizon,
+            random_cb::<N>(rng, (case / 140 % 6) as u32),
+        )
     }
 
     /// Equal bits, NaN standing for any NaN (its payload is the hardware's choice).
@@ -533,14 +535,7 @@ mod tests {
         let mut failures = 0;
         let mut compared = 0;
         for case in 0..600 {
-            let Case {
-                nh,
-                nc,
-                lambda1,
-                y,
-                horizon,
-                cb,
-            } = draw_case::<N>(case, &mut rng);
+            let (nh, nc, lambda1, y, horizon, cb) = draw_case::<N>(case, &mut rng);
             let fast = horizon.gains_cholesky(&cb, lambda1);
             let reference = horizon.gains_nalgebra(&cb, lambda1);
             match (&fast, &reference) {
@@ -592,14 +587,7 @@ mod tests {
         let (mut compared, mut tight) = (0, 0);
         let mut worst = 0.0f64;
         for case in 0..4200 {
-            let Case {
-                nh,
-                nc,
-                lambda1,
-                y,
-                horizon,
-                cb,
-            } = draw_case::<2>(case, &mut rng);
+            let (nh, nc, lambda1, y, horizon, cb) = draw_case::<2>(case, &mut rng);
             let sv = (cb * lambda1).singular_values();
             let (lo, hi) = (horizon.eigenvalues.iter().copied())
                 .fold((f64::INFINITY, 0.0f64), |(lo, hi), l| {
