@@ -337,11 +337,10 @@ where
                 };
                 let next = self.advance::<EXTRA>(s, r, r_next, Some(&held.model))?;
                 commit_estimator(&mut self.memory.estimator, &next, &held.model);
-                if self.models.keeps() {
-                    match &mut self.memory.model {
-                        Some(kept) => *kept = *held,
-                        empty => *empty = Some(*held),
-                    }
+                // Kept: only `reference` (the arm above) uses a model once.
+                match &mut self.memory.model {
+                    Some(kept) => *kept = *held,
+                    empty => *empty = Some(*held),
                 }
                 next
             }

@@ -167,8 +167,9 @@ where
         }
     }
 
-    /// A new model for this step, at the reference position (`fixed` at its first step without
-    /// `q0`, `reference`) or at the measured state (`measured`). Errors name that argument.
+    /// A new model for this step and its point, at the reference position (`fixed` at its first
+    /// step without `q0`; a `reference` step takes `at_reference`, which keeps no point) or at
+    /// the measured state (`measured`). Errors name that argument.
     pub fn make<P: Plant<N, K>>(
         &self,
         plant: &P,
@@ -208,7 +209,8 @@ where
         })
     }
 
-    /// Whether a model made by `make` is kept in the memory (`reference` makes one per step).
+    /// Whether a step's new model is kept in the memory: not for `reference`, which makes one
+    /// per step (`at_reference`); `make`'s models (`fixed`, `measured`) are.
     pub fn keeps(&self) -> bool {
         self.mode != ModelMode::Reference
     }
