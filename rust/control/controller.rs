@@ -7,6 +7,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::config::{ControllerConfig, DInit, ModelMode};
 use super::estimator::{AnyEstimator, Estimate, Observation};
+use super::lane_step::LanePlan;
 use super::law::constrained::{ConstrainedDitsmpc, QpCell, QpReport};
 use super::law::nominal::{Nominal, RollInput};
 use super::law::{AnyLaw, LawConfig, LawInput, LawState};
@@ -365,6 +366,21 @@ where
         };
         commit_estimator(&mut self.memory.estimator, &next, model);
         Ok(self.commit(next))
+    }
+
+    /// The plan of this controller's step over lanes, several seeds at once (issue 18,
+    /// `lane_step.rs`), starting from its present memory; `None` when its configuration is
+    /// not covered there.
+    pub fn lane_plan(&self) -> Option<LanePlan<'_, N>> {
+        LanePlan::new(
+            &self.law,
+            self.surface,
+            &self.config.shared,
+            self.models.output(),
+            self.tau_max,
+            self.uses_model && self.extra.is_none() && !self.model_init,
+            &self.memory,
+        )
     }
 
     /// The law's step on `model`, reading the memory without changing it: the output and the

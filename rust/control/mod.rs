@@ -5,9 +5,11 @@
 pub mod config;
 pub mod controller;
 pub mod estimator;
+pub mod lane_step;
 pub mod law;
 pub mod model_source;
 pub mod restore;
 pub mod surface;
 
 pub use controller::{Controller, Memory, StepOutput};
+pub use lane_step::{LaneMemory, LaneOutput, LanePlan};

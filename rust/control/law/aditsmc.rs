@@ -4,9 +4,10 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use super::{sign, Law, LawInput, LawParams, ALL_SHARED};
+use super::{mat_vec_lanes, sign, sign_lanes, LaneInput, Law, LawInput, LawParams, ALL_SHARED};
 use crate::control::config::SharedConfig;
 use crate::error::{check_non_negative, Result};
+use crate::lanes::Lane;
 use crate::plant::Plant;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,5 +64,16 @@ impl<const N: usize> Law<N> for Aditsmc<N> {
     ) -> (SVector<f64, N>, ()) {
         let j = input.h.map(|x| self.ts * self.varsigma * x.abs() * sign(x));
         (input.cb_inv * (input.rhs - j), ())
+    }
+
+    const HAS_LANES: bool = true;
+
+    /// [`torque`](Law::torque), the same operations in each lane.
+    #[inline(always)]
+    fn torque_lanes<L: Lane>(&self, input: &LaneInput<'_, L, N>, _prepared: &()) -> [L; N] {
+        let gain = L::splat(self.ts * self.varsigma);
+        let (h, rhs) = (&input.h, &input.rhs);
+        let v: [L; N] = std::array::from_fn(|i| rhs[i] - gain * h[i].abs() * sign_lanes(h[i]));
+        mat_vec_lanes(input.cb_inv, &v)
     }
 }

@@ -4,9 +4,10 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use super::{sign, Law, LawInput, LawParams, ALL_SHARED};
+use super::{mat_vec_lanes, sign, sign_lanes, LaneInput, Law, LawInput, LawParams, ALL_SHARED};
 use crate::control::config::SharedConfig;
 use crate::error::{check_non_negative, Result};
+use crate::lanes::Lane;
 use crate::plant::Plant;
 
 /// The switching term of DITSMC.
@@ -99,5 +100,27 @@ impl<const N: usize> Law<N> for Ditsmc<N> {
             }
         };
         (tau, ())
+    }
+
+    const HAS_LANES: bool = true;
+
+    /// [`torque`](Law::torque), the same operations in each lane.
+    #[inline(always)]
+    fn torque_lanes<L: Lane>(&self, input: &LaneInput<'_, L, N>, _prepared: &()) -> [L; N] {
+        let p = &self.params;
+        let (h, rhs) = (&input.h, &input.rhs);
+        let v: [L; N] = match p.switching {
+            Switching::Constant => {
+                let beta = L::splat(p.beta);
+                std::array::from_fn(|i| rhs[i] - sign_lanes(h[i]) * beta)
+            }
+            Switching::Reaching => {
+                let ts = self.ts;
+                let (rate, gain) = (L::splat(-p.reach_rate * ts), L::splat(p.reach_gain * ts));
+                let lambda1 = L::splat(self.lambda1);
+                std::array::from_fn(|i| rhs[i] + (rate * h[i] - gain * sign_lanes(h[i])) / lambda1)
+            }
+        };
+        mat_vec_lanes(input.cb_inv, &v)
     }
 }

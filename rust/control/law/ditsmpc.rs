@@ -8,9 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::constrained::{ConstrainedDitsmpc, QpSolver, MAX_QP_VARIABLES};
 use super::nominal::Nominal;
 use super::predictive::{PredictiveGains, PredictiveHorizon};
-use super::{Law, LawInput, LawParams, ALL_SHARED};
+use super::{mat_vec_lanes, LaneInput, Law, LawInput, LawParams, ALL_SHARED};
 use crate::control::config::SharedConfig;
 use crate::error::{check_non_negative, Error, Result};
+use crate::lanes::Lane;
 use crate::plant::Plant;
 
 /// Largest prediction horizon `N` accepted. The horizon's eigendecomposition costs `O(N^3)`:
@@ -178,6 +179,21 @@ impl<const N: usize> Law<N> for Ditsmpc<N> {
             input.cb_inv * input.rhs - gains.k_h * input.h - gains.k_g * input.innovation,
             (),
         )
+    }
+
+    const HAS_LANES: bool = true;
+
+    /// [`torque`](Law::torque), the same operations in each lane.
+    #[inline(always)]
+    fn torque_lanes<L: Lane>(
+        &self,
+        input: &LaneInput<'_, L, N>,
+        gains: &PredictiveGains<N>,
+    ) -> [L; N] {
+        let equivalent = mat_vec_lanes(input.cb_inv, &input.rhs);
+        let surface = mat_vec_lanes(&gains.k_h, &input.h);
+        let innovation = mat_vec_lanes(&gains.k_g, &input.innovation);
+        std::array::from_fn(|i| equivalent[i] - surface[i] - innovation[i])
     }
 
     fn diagnostics(&self, gains: &PredictiveGains<N>) -> Vec<(&'static str, SMatrix<f64, N, N>)> {

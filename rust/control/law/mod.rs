@@ -21,6 +21,7 @@ use serde_json::{Map, Value};
 
 use super::config::{ControllerConfig, SharedConfig};
 use crate::error::{Error, Result};
+use crate::lanes::Lane;
 use crate::linear::PreparedModel;
 use crate::plant::{FullState, Plant, State};
 
@@ -42,6 +43,36 @@ pub fn sign(x: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// [`sign`] of every lane (`0` for `+-0` and NaN, as there).
+#[inline(always)]
+pub fn sign_lanes<L: Lane>(x: L) -> L {
+    let (zero, one) = (L::splat(0.0), L::splat(1.0));
+    L::select(x.gt(zero), one, L::select(x.lt(zero), -one, zero))
+}
+
+/// `m x` of every lane, entry `i` summed as nalgebra sums it (`m_i0 x_0 + m_i1 x_1 + ...`, left
+/// to right), so that each lane is the scalar product's bits.
+#[inline(always)]
+pub fn mat_vec_lanes<L: Lane, const N: usize>(m: &SMatrix<f64, N, N>, x: &[L; N]) -> [L; N] {
+    std::array::from_fn(|i| {
+        let mut acc = L::splat(m[(i, 0)]) * x[0];
+        for (j, xj) in x.iter().enumerate().skip(1) {
+            acc = acc + L::splat(m[(i, j)]) * *xj;
+        }
+        acc
+    })
+}
+
+/// What a law's lane torque sees ([`Law::torque_lanes`]): [`LawInput`]'s vectors for
+/// several seeds at once, one lane per seed, and the `(CB)^-1` they share.
+#[derive(Clone, Copy)]
+pub struct LaneInput<'a, L: Lane, const N: usize> {
+    pub h: [L; N],
+    pub rhs: [L; N],
+    pub innovation: [L; N],
+    pub cb_inv: &'a SMatrix<f64, N, N>,
 }
 
 /// Every shared keyword (the fields of `SharedConfig`), for laws that read them all.
@@ -135,6 +166,21 @@ pub trait Law<const N: usize>: Clone + std::fmt::Debug + PartialEq + Send + Sync
     /// Matrices worth reporting in `diagnostics()` (name, value).
     fn diagnostics(&self, _prepared: &Self::Prepared) -> Vec<(&'static str, SMatrix<f64, N, N>)> {
         Vec::new()
+    }
+    /// Whether the law has a lane form ([`torque_lanes`](Self::torque_lanes)): a memoryless
+    /// torque on the sliding surface whose every operation acts lane by lane (issue 18). A
+    /// law without one keeps a batch of seeds on the scalar path.
+    const HAS_LANES: bool = false;
+    /// The raw torque of every lane, each lane the bits of [`torque`](Self::torque) on its
+    /// seed. Called only when `HAS_LANES`; the default (NaN, which fails every lane) is never
+    /// a result.
+    #[inline(always)]
+    fn torque_lanes<L: Lane>(
+        &self,
+        _input: &LaneInput<'_, L, N>,
+        _prepared: &Self::Prepared,
+    ) -> [L; N] {
+        [L::splat(f64::NAN); N]
     }
 }
 
@@ -292,6 +338,26 @@ macro_rules! laws {
                         let (tau, next) = l.torque(input, data, st, plant);
                         Ok((tau, LawState::$variant(next)))
                     })*
+                }
+            }
+
+            /// [`Law::HAS_LANES`] of this law.
+            pub fn has_lanes(&self) -> bool {
+                match self { $(AnyLaw::$variant(_) => <$module::$law<N> as Law<N>>::HAS_LANES,)* }
+            }
+
+            /// The raw torque of every lane ([`Law::torque_lanes`]); `None` for a law without a
+            /// lane form or a model prepared for another law.
+            #[inline(always)]
+            pub fn torque_lanes<L: Lane>(
+                &self,
+                input: &LaneInput<'_, L, N>,
+                data: &LawData<N>,
+            ) -> Option<[L; N]> {
+                match (self, data) {
+                    $((AnyLaw::$variant(l), LawData::$variant(d))
+                        if <$module::$law<N> as Law<N>>::HAS_LANES => Some(l.torque_lanes(input, d)),)*
+                    _ => None,
                 }
             }
 
