@@ -371,7 +371,7 @@ where
     /// The plan of this controller's step over lanes, several seeds at once (issue 18,
     /// `lane_step.rs`), starting from its present memory; `None` when its configuration is
     /// not covered there.
-    pub fn lane_plan(&self) -> Option<LanePlan<'_, N>> {
+    pub fn lane_plan(&self) -> Option<LanePlan<'_, N, K>> {
         LanePlan::new(
             &self.law,
             self.surface,

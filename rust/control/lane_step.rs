@@ -12,13 +12,18 @@
 //!
 //! Covered: the output `y = q + kappa q'`, the delay estimate (with `d_init` a constant, not
 //! `"model"`), the laws with a lane form (`Law::HAS_LANES`: DITSMC, ADITSMC, DITSMPC),
-//! `tau_max` clipping, libm's `powf` lane by lane (so the bits are libm's). Anything else
-//! (another output matrix or estimator, `dtau_max`, the constrained QP, a law without a lane
-//! form) has no plan ([`Controller::lane_plan`] is `None`): such a batch keeps the scalar path.
+//! `tau_max` clipping, a model fixed or along the reference (one for every lane), libm's
+//! `powf` lane by lane (so the bits are libm's). Anything else (`model = "measured"`, another
+//! output matrix or estimator, `dtau_max`, the constrained QP, a law without a lane form or
+//! with a memory of its own) has no plan ([`Controller::lane_plan`] is `None`): such a batch
+//! keeps the scalar path. A non-finite reference or a model prepared for another law refuses
+//! every lane, as the scalar step refuses it.
+
+use std::marker::PhantomData;
 
 use nalgebra::SVector;
 
-use super::config::{DInit, SharedConfig};
+use super::config::{DInit, ModelMode, SharedConfig};
 use super::controller::Memory;
 use super::estimator::EstimatorKind;
 use super::law::{mat_vec_lanes, AnyLaw, LaneInput};
@@ -29,7 +34,7 @@ use crate::plant::State;
 
 /// What every lane's step shares: the controller's law and parameters.
 #[derive(Debug, Clone)]
-pub struct LanePlan<'a, const N: usize> {
+pub struct LanePlan<'a, const N: usize, const K: usize> {
     law: &'a AnyLaw<N>,
     surface: SurfaceParams,
     lambda1: f64,
@@ -41,9 +46,12 @@ pub struct LanePlan<'a, const N: usize> {
     /// The controller's memory the lanes start from: `F`, the delay estimate `C D`, the
     /// model's last prediction.
     start: (SVector<f64, N>, SVector<f64, N>, Option<SVector<f64, N>>),
+    /// The state blocks are `K` (`position`, `velocity` index them).
+    blocks: PhantomData<[(); K]>,
 }
 
-/// The memory of every lane's controller (the part the covered step reads and writes).
+/// The memory of every lane's controller: the part the covered step's results depend on (the
+/// scalar memory's `steps`, `last_tau` and the delay estimate's `previous` are not kept).
 #[derive(Debug, Clone, Copy)]
 pub struct LaneMemory<L: Lane, const N: usize> {
     /// `F(t-1)` (eq. 11).
@@ -75,11 +83,11 @@ fn mask<L: Lane>(ok: bool) -> L::Mask {
     L::splat(f64::from(u8::from(ok))).gt(L::splat(0.0))
 }
 
-impl<'a, const N: usize> LanePlan<'a, N> {
+impl<'a, const N: usize, const K: usize> LanePlan<'a, N, K> {
     /// The plan of a controller with these parts (`Controller::lane_plan`); `None` when its
     /// configuration is not covered (module comment). `plain` is the controller's own part
-    /// of the test: a law with a model, no extra limits, no `d_init = "model"`.
-    pub(super) fn new<const K: usize>(
+    /// of the test: a law with a model, no extra limits, no `d_init = "model"` step to come.
+    pub(super) fn new(
         law: &'a AnyLaw<N>,
         surface: SurfaceParams,
         shared: &SharedConfig,
@@ -88,7 +96,9 @@ impl<'a, const N: usize> LanePlan<'a, N> {
         plain: bool,
         memory: &Memory<N, K>,
     ) -> Option<Self> {
+        // `measured` linearizes each seed at its own state: no model for the whole batch.
         let covered = plain
+            && shared.model != ModelMode::Measured
             && law.has_lanes()
             && shared.estimator == EstimatorKind::Delay
             && !matches!(shared.d_init, Some(DInit::Model));
@@ -114,11 +124,12 @@ impl<'a, const N: usize> LanePlan<'a, N> {
                 memory.estimator.current(),
                 memory.estimator.predicted(),
             ),
+            blocks: PhantomData,
         })
     }
 }
 
-impl<const N: usize> LanePlan<'_, N> {
+impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
     /// Every lane's memory as the controller's is now.
     pub fn memory<L: Lane>(&self) -> LaneMemory<L, N> {
         let (f_prev, current, predicted) = &self.start;
@@ -132,7 +143,7 @@ impl<const N: usize> LanePlan<'_, N> {
 
     /// `y = q + kappa q'` of every lane of `s` (`s[j]` the state block `j`).
     #[inline(always)]
-    fn measure<L: Lane, const K: usize>(&self, s: &[[L; N]; K]) -> [L; N] {
+    fn measure<L: Lane>(&self, s: &[[L; N]; K]) -> [L; N] {
         let kappa = L::splat(self.kappa);
         std::array::from_fn(|i| s[self.position][i] + s[self.velocity][i] * kappa)
     }
@@ -147,7 +158,7 @@ impl<const N: usize> LanePlan<'_, N> {
     /// `s[j]` in lane `k`), the reference samples `r`, `r_next` and the `model` all lanes
     /// share. The memory of the lanes that did not fail moves on.
     #[inline(always)]
-    pub fn step<L: Lane, const K: usize>(
+    pub fn step<L: Lane>(
         &self,
         model: &PreparedModel<N, K>,
         s: &[[L; N]; K],
@@ -155,8 +166,9 @@ impl<const N: usize> LanePlan<'_, N> {
         r_next: &State<N>,
         mem: &mut LaneMemory<L, N>,
     ) -> LaneOutput<L, N> {
-        // A lane with a non-finite state is refused (`Controller::step`'s first check); so is
-        // every lane for a non-finite reference.
+        // A lane with a non-finite state is refused, and every lane for a non-finite
+        // reference. `step_with_model` does not test its inputs, but refuses the same steps:
+        // a non-finite entry reaches `rhs` and so every joint's raw torque (`(CB)^-1 rhs`).
         let mut finite = mask::<L>(r.is_finite() && r_next.is_finite());
         for block in s {
             for v in block {
@@ -266,18 +278,23 @@ mod tests {
     }
 
     /// `steps` steps of `seeds` seeds near the reference; at `(seed, step)` in `bad`, a state
-    /// that overflows the step, then one with a NaN (normal states before and after).
+    /// that overflows the step, one with a NaN, one with an infinity (normal states before and
+    /// after); the reference is NaN at the step after `bad_reference`.
     fn inputs(
         c: &Controller<Arm2, 2>,
         seeds: usize,
         steps: usize,
-        bad: [(usize, usize); 2],
+        bad: [(usize, usize); 3],
+        bad_reference: usize,
     ) -> Vec<Step> {
         let mut rng = ChaCha8Rng::seed_from_u64(18);
         let ts = c.config().shared.ts;
         (0..steps)
             .map(|k| {
-                let (r, r_next) = (reference(k as f64 * ts), reference((k + 1) as f64 * ts));
+                let (r, mut r_next) = (reference(k as f64 * ts), reference((k + 1) as f64 * ts));
+                if k == bad_reference {
+                    r_next.dq[1] = f64::NAN;
+                }
                 let model = c.reference_model(&r.q).expect("a model at the reference");
                 let states = (0..seeds)
                     .map(|j| {
@@ -287,7 +304,10 @@ mod tests {
                         if (j, k) == bad[1] {
                             return Matrix2::new(0.1, f64::NAN, 0.2, 0.3);
                         }
-                        // Some seeds far off, so that the torque limit clips them.
+                        if (j, k) == bad[2] {
+                            return Matrix2::new(0.1, 0.2, 0.3, f64::NEG_INFINITY);
+                        }
+                        // Some seeds far off (clipped by a `tau_max`, where one is set).
                         let spread = if j % 3 == 0 { 2.0 } else { 0.05 };
                         Matrix2::from_fn(|i, b| {
                             let centre = if b == 0 { r.q[i] } else { r.dq[i] };
@@ -364,34 +384,68 @@ mod tests {
     }
 
     /// Every lane of every path is its seed's scalar step, bit for bit, for each covered law
-    /// and both presets; a seed whose step overflows is refused in its lane alone, and its
-    /// later steps (its memory left as it was, as the scalar controller's) still agree.
+    /// and both presets, with and without a torque limit that clips, from a fresh controller
+    /// and from one that has stepped (`f_init`, `d_init` values, a prediction in its memory).
+    /// A seed whose step overflows or whose state is not finite is refused in its lane alone,
+    /// and its later steps (its memory left as it was, as the scalar controller's) still agree;
+    /// a NaN reference refuses every lane.
     #[test]
     fn every_lane_is_its_seeds_scalar_step_bit_for_bit() {
-        let reaching = ("switching".to_string(), Value::String("reaching".into()));
+        let set = |key: &str, value: Value| (key.to_string(), value);
         let mut configs = Vec::new();
         for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
             configs.push(ControllerConfig::stable(method));
             configs.push(ControllerConfig::paper(method));
+            let limited = [set("tau_max", serde_json::json!([3.0, 1.5]))];
+            configs.push(
+                ControllerConfig::stable(method)
+                    .with_overrides(&limited)
+                    .unwrap(),
+            );
         }
+        let reaching = [
+            set("switching", Value::String("reaching".into())),
+            set("f_init", serde_json::json!([0.01, -0.02])),
+            set("d_init", serde_json::json!([0.3, -0.1])),
+        ];
         configs.push(
             ControllerConfig::stable(Method::Ditsmc)
-                .with_overrides(&[reaching])
+                .with_overrides(&reaching)
                 .unwrap(),
         );
         let paths: Vec<Path> = [Path::Scalar]
             .into_iter()
             .chain(vector_paths_here("lane step"))
             .collect();
-        for config in configs {
-            let c = Controller::new(Arm2::default(), config.clone()).unwrap();
-            let steps = inputs(&c, 11, 60, [(4, 23), (9, 0)]);
+        let mut clipped = 0;
+        for (config, warm) in configs.iter().flat_map(|c| [(c, false), (c, true)]) {
+            let mut c = Controller::new(Arm2::default(), config.clone()).unwrap();
+            if warm {
+                // Three steps first: the plan starts from a memory with a prediction in it.
+                for st in &inputs(&c, 1, 3, [(9, 9); 3], 99) {
+                    c.step_with_model(&st.states[0], &st.r, &st.r_next, &st.model)
+                        .unwrap();
+                }
+            }
+            let steps = inputs(&c, 11, 60, [(4, 23), (9, 0), (2, 31)], 40);
             let expected = scalar(&c, &steps);
             assert!(
-                expected[23][4].is_none() && expected[0][9].is_none(),
+                expected[23][4].is_none() && expected[0][9].is_none() && expected[31][2].is_none(),
                 "bad states refused"
             );
+            assert!(
+                expected[40].iter().all(Option::is_none),
+                "a NaN reference refuses all"
+            );
             assert!(expected.iter().flatten().filter(|r| r.is_some()).count() > 600);
+            if let Some(limit) = config.shared.tau_max.as_ref() {
+                clipped += expected
+                    .iter()
+                    .flatten()
+                    .flatten()
+                    .filter(|b| (0..2).any(|i| f64::from_bits(b[i]).abs() == limit[i]))
+                    .count();
+            }
             for &path in &paths {
                 let got = run_on(
                     path,
@@ -409,6 +463,7 @@ mod tests {
                 );
             }
         }
+        assert!(clipped > 100, "the torque limit clipped {clipped} steps");
     }
 
     /// Configurations the lane step does not cover have no plan.

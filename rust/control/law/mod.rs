@@ -167,9 +167,10 @@ pub trait Law<const N: usize>: Clone + std::fmt::Debug + PartialEq + Send + Sync
     fn diagnostics(&self, _prepared: &Self::Prepared) -> Vec<(&'static str, SMatrix<f64, N, N>)> {
         Vec::new()
     }
-    /// Whether the law has a lane form ([`torque_lanes`](Self::torque_lanes)): a memoryless
-    /// torque on the sliding surface whose every operation acts lane by lane (issue 18). A
-    /// law without one keeps a batch of seeds on the scalar path.
+    /// Whether the law has a lane form ([`torque_lanes`](Self::torque_lanes)): a torque on the
+    /// sliding surface whose every operation acts lane by lane (issue 18), for a law without a
+    /// memory of its own (`State` of size zero: `AnyLaw::has_lanes` checks it). A law without
+    /// one keeps a batch of seeds on the scalar path.
     const HAS_LANES: bool = false;
     /// The raw torque of every lane, each lane the bits of [`torque`](Self::torque) on its
     /// seed. Called only when `HAS_LANES`; the default (NaN, which fails every lane) is never
@@ -341,9 +342,11 @@ macro_rules! laws {
                 }
             }
 
-            /// [`Law::HAS_LANES`] of this law.
+            /// [`Law::HAS_LANES`] of this law, for a law without a memory of its own (the lane
+            /// step keeps none).
             pub fn has_lanes(&self) -> bool {
-                match self { $(AnyLaw::$variant(_) => <$module::$law<N> as Law<N>>::HAS_LANES,)* }
+                match self { $(AnyLaw::$variant(_) => <$module::$law<N> as Law<N>>::HAS_LANES
+                    && std::mem::size_of::<<$module::$law<N> as Law<N>>::State>() == 0,)* }
             }
 
             /// The raw torque of every lane ([`Law::torque_lanes`]); `None` for a law without a
