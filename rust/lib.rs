@@ -17,6 +17,7 @@ pub mod capi;
 pub mod control;
 pub mod dynamic;
 pub mod error;
+pub mod lane_loop;
 pub mod lanes;
 pub mod linear;
 pub mod metrics;

@@ -6,12 +6,18 @@
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use std::any::Any;
+
 use crate::control::Controller;
 use crate::error::{Error, Result};
+use crate::lane_loop::{lane_models, LaneModels, LaneRun};
+use crate::lanes::{run_on, Path};
 use crate::linear::{Dims, Discretize};
-use crate::plant::Plant;
+use crate::plant::{Arm2, Plant};
 use crate::scenario::Scenario;
-use crate::simulate::{prepare_cancellable, run_cancellable, thread_pool, RunResult};
+use crate::simulate::{
+    prepare_cancellable, run_cancellable, thread_pool, ReferenceModels, RunResult,
+};
 
 /// Largest thread count accepted: rows do not depend on it, and asking the system for
 /// millions of threads would only exhaust it.
@@ -29,7 +35,7 @@ pub struct BatchControl {
 /// once `control.cancel` is set (checked between seeds and inside each run, every few thousand
 /// steps); a seed that diverges is reported in its row, never as an error of the batch. The
 /// batch's work (seeds x `Scenario::work`) is checked against `MAX_BATCH_WORK` first.
-pub fn monte_carlo<P: Plant<N, K>, const N: usize, const K: usize>(
+pub fn monte_carlo<P: Plant<N, K> + 'static, const N: usize, const K: usize>(
     controller: &Controller<P, N, K>,
     scenario: &Scenario,
     seeds: &[u64],
@@ -40,10 +46,75 @@ pub fn monte_carlo<P: Plant<N, K>, const N: usize, const K: usize>(
 where
     Dims<N, K>: Discretize<N, K>,
 {
+    monte_carlo_on(
+        controller,
+        scenario,
+        seeds,
+        n_threads,
+        record,
+        control,
+        default_lanes(),
+    )
+}
+
+/// The lane path `monte_carlo` takes where the lane loop covers a batch: AVX2 when the CPU has
+/// it, else one seed at a time. Not AVX-512: with libm's sines and cosines called lane by lane
+/// (the bits of the scalar runs), its eight lanes were slower than AVX2's four on the
+/// development machine (BENCHMARKS.md, "Seeds in lanes"); `monte_carlo_on` runs any path.
+pub fn default_lanes() -> Option<Path> {
+    Path::Avx2.available().then_some(Path::Avx2)
+}
+
+/// [`monte_carlo`] with the seeds in the lanes of `lanes` where the lane loop covers the batch
+/// (lane_loop.rs: the 2-DOF arm, a controller with a lane plan, models fixed or along the
+/// reference, no recording, friction or plant change), one seed at a time otherwise or with
+/// `lanes = None`. The rows are the same bits on every path.
+pub fn monte_carlo_on<P: Plant<N, K> + 'static, const N: usize, const K: usize>(
+    controller: &Controller<P, N, K>,
+    scenario: &Scenario,
+    seeds: &[u64],
+    n_threads: Option<usize>,
+    record: bool,
+    control: &BatchControl,
+    lanes: Option<Path>,
+) -> Result<Vec<RunResult>>
+where
+    Dims<N, K>: Discretize<N, K>,
+{
     scenario.validate(N, Some(N * K))?;
     scenario.check_batch_work(seeds.len())?;
     let pool = thread_pool(n_threads)?;
     let (plant, models) = prepare_cancellable(controller, scenario, Some(&pool), &control.cancel)?;
+    if let Some(path) = lanes {
+        let arm = (controller as &dyn Any).downcast_ref::<Controller<Arm2, 2, 2>>();
+        let arm_plant = (&plant as &dyn Any).downcast_ref::<Arm2>();
+        let arm_models = (&models as &dyn Any).downcast_ref::<ReferenceModels<2, 2>>();
+        if let (Some(c), Some(p), Some(m)) = (arm, arm_plant, arm_models) {
+            if let Some(lane_models) =
+                lane_models(c, scenario, m.as_deref().map(Vec::as_slice), record)
+            {
+                let rows = in_lanes(c, scenario, p, lane_models, seeds, path, &pool, control)?;
+                // A seed whose controller refused a step in its lane: its row from the scalar
+                // loop, which reports the refusal (it has the error's message).
+                return seeds
+                    .iter()
+                    .zip(rows)
+                    .map(|(&seed, row)| match row {
+                        Some(row) => Ok(row),
+                        None => run_cancellable::<Arm2, 2, 2>(
+                            c,
+                            scenario,
+                            p,
+                            m,
+                            seed,
+                            record,
+                            &control.cancel,
+                        ),
+                    })
+                    .collect();
+            }
+        }
+    }
     let one = |&seed: &u64| -> Result<RunResult> {
         if control.cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -63,6 +134,48 @@ where
     pool.install(|| seeds.par_iter().with_min_len(1).map(one).collect())
 }
 
+/// The lane loop over `seeds`, `path`'s lane count at a time, on `pool`.
+#[allow(clippy::too_many_arguments)]
+fn in_lanes(
+    controller: &Controller<Arm2, 2>,
+    scenario: &Scenario,
+    plant: &Arm2,
+    models: LaneModels<'_>,
+    seeds: &[u64],
+    path: Path,
+    pool: &rayon::ThreadPool,
+    control: &BatchControl,
+) -> Result<Vec<Option<RunResult>>> {
+    let width = if path.available() { path.lanes() } else { 1 };
+    let group = |chunk: &[u64]| -> Result<Vec<Option<RunResult>>> {
+        if control.cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        let task = LaneRun {
+            controller,
+            scenario,
+            plant,
+            models,
+            seeds: chunk,
+            cancel: &control.cancel,
+        };
+        let (rows, cancelled) = run_on(path, task);
+        if cancelled {
+            return Err(Error::Cancelled);
+        }
+        control.done.fetch_add(chunk.len(), Ordering::Relaxed);
+        Ok(rows)
+    };
+    let groups: Vec<Vec<Option<RunResult>>> = pool.install(|| {
+        seeds
+            .par_chunks(width)
+            .with_min_len(1)
+            .map(group)
+            .collect::<Result<_>>()
+    })?;
+    Ok(groups.into_iter().flatten().collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -80,6 +193,85 @@ mod tests {
             serde_json::to_string(&reference).unwrap()
         ))
         .unwrap()
+    }
+
+    /// Every path (one seed at a time, and the lane loop on the scalar twin, AVX2 and AVX-512
+    /// where the CPU has them) gives each seed's `simulate` row bit for bit: the laws with a
+    /// lane form on models along the reference and on a fixed model, with sensor and torque
+    /// noise, and with a bound that some seeds leave (their rows end there, at different
+    /// steps, their neighbours' do not). The lane loop is asserted to be taken.
+    #[test]
+    fn every_path_gives_each_seeds_simulate_row() {
+        let set = |key: &str, value: serde_json::Value| (key.to_string(), value);
+        let fixed = [
+            set("model", serde_json::Value::String("fixed".into())),
+            set("q0", serde_json::json!([0.0, 0.0])),
+        ];
+        let configs = [
+            ControllerConfig::stable(Method::Ditsmc),
+            ControllerConfig::stable(Method::Aditsmc),
+            ControllerConfig::stable(Method::Ditsmpc),
+            ControllerConfig::stable(Method::Ditsmpc)
+                .with_overrides(&fixed)
+                .unwrap(),
+        ];
+        let noisy = |bound: f64| {
+            let mut sc = scenario();
+            sc.sensor_noise_q = 1e-3;
+            sc.sensor_noise_dq = 1e-2;
+            sc.torque_noise_sigma = 5.0;
+            sc.divergence_bound = bound;
+            sc
+        };
+        let paths: Vec<Option<Path>> = [None, Some(Path::Scalar)]
+            .into_iter()
+            .chain(
+                crate::lanes::testing::vector_paths_here("monte_carlo")
+                    .into_iter()
+                    .map(Some),
+            )
+            .collect();
+        let seeds: Vec<u64> = (0..19).map(|k| k * 11 + 3).collect();
+        let mut diverged = 0;
+        for config in &configs {
+            let c = Controller::new(Arm2::default(), config.clone()).unwrap();
+            for sc in [noisy(1e6), noisy(2.2)] {
+                let (plant, models) =
+                    prepare_cancellable(&c, &sc, None, &AtomicBool::new(false)).unwrap();
+                let _ = plant;
+                assert!(
+                    lane_models(&c, &sc, models.as_deref().map(Vec::as_slice), false).is_some(),
+                    "the lane loop covers {:?}",
+                    config.law.method()
+                );
+                let expected: Vec<String> = seeds
+                    .iter()
+                    .map(|&seed| format!("{:?}", simulate(&c, &sc, seed, false).unwrap()))
+                    .collect();
+                diverged += expected
+                    .iter()
+                    .filter(|r| r.contains("success: false"))
+                    .count();
+                for &path in &paths {
+                    let rows = monte_carlo_on(
+                        &c,
+                        &sc,
+                        &seeds,
+                        Some(2),
+                        false,
+                        &BatchControl::default(),
+                        path,
+                    )
+                    .unwrap();
+                    let got: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
+                    assert_eq!(got, expected, "{:?} on {path:?}", config.law.method());
+                }
+            }
+        }
+        assert!(
+            diverged > 5 && diverged < 4 * seeds.len(),
+            "{diverged} of the runs with the tight bound diverged"
+        );
     }
 
     #[test]

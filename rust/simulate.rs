@@ -219,7 +219,7 @@ where
 
 /// Largest work (`Scenario::work_per_step` units) between two checks of the cancel flag: a few
 /// milliseconds at most (about 45 ns per unit), so that a cancelled run stops at once.
-const CANCEL_CHECK_WORK: f64 = 65_536.0;
+pub(crate) const CANCEL_CHECK_WORK: f64 = 65_536.0;
 
 /// `run` that stops with `Error::Cancelled` once `cancel` is set (checked every 4096 steps, or
 /// more often for heavy steps: at least every `CANCEL_CHECK_WORK` units).

@@ -1,0 +1,229 @@
+//! The closed loop of several seeds at once, one seed per SIMD lane (issue 18, item 5): the
+//! 2-DOF arm, a controller with a lane plan (`Controller::lane_plan`), its models fixed or along
+//! the reference. Per step, the controller (`LanePlan::step`) and the plant's RK4
+//! (`rk4_lanes`, libm's sines and cosines lane by lane) run on every lane; each seed draws its
+//! own noise from its own stream in the scalar loop's order, and its row's bookkeeping
+//! (divergence, metrics, the estimate's error) is the scalar loop's, on its lane's values. So
+//! row `k` is `simulate(.., seeds[k])` bit for bit (tests below).
+//!
+//! A lane whose controller refuses a step (not expected in a closed loop whose state stays
+//! bounded: the scalar step's error message is not reproduced here) is reported as `None`, and
+//! the caller runs that seed on the scalar path. A seed that diverges ends its row at that step
+//! and leaves its neighbours as they were.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use nalgebra::{SVector, Vector2};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::control::Controller;
+use crate::lanes::{Lane, LaneMask, LaneTask, Libm};
+use crate::linear::PreparedModel;
+use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator};
+use crate::plant::{all_finite, rk4_lanes, Arm2, FullState};
+use crate::scenario::Scenario;
+use crate::simulate::{rng_for_seed, RunResult, CANCEL_CHECK_WORK};
+
+/// Where every lane's model comes from: one per step along the reference, or one fixed.
+#[derive(Clone, Copy)]
+pub enum LaneModels<'a> {
+    Reference(&'a [PreparedModel<2, 2>]),
+    Fixed(&'a PreparedModel<2, 2>),
+}
+
+impl LaneModels<'_> {
+    #[inline(always)]
+    fn at(&self, k: usize) -> &PreparedModel<2, 2> {
+        match self {
+            LaneModels::Reference(m) => &m[k],
+            LaneModels::Fixed(m) => m,
+        }
+    }
+}
+
+/// Whether the lane loop runs `scenario` for this controller, and with which models; `None`:
+/// the scalar loop (a configuration the lane step does not cover, a recorded run, friction, a
+/// plant change, a model the controller makes itself).
+pub fn lane_models<'a>(
+    controller: &'a Controller<Arm2, 2>,
+    scenario: &Scenario,
+    reference: Option<&'a [PreparedModel<2, 2>]>,
+    record: bool,
+) -> Option<LaneModels<'a>> {
+    let plain = !record
+        && controller.lane_plan().is_some()
+        && scenario.friction::<2>().is_none()
+        && matches!(scenario.plant_after::<Arm2, 2, 2>(), Ok(None));
+    if !plain {
+        return None;
+    }
+    match (reference, controller.models().fixed()) {
+        (Some(m), _) => Some(LaneModels::Reference(m)),
+        (None, Some(m)) => Some(LaneModels::Fixed(m)),
+        (None, None) => None,
+    }
+}
+
+/// The lane loop of up to `L::LANES` seeds (a [`LaneTask`]).
+pub struct LaneRun<'a> {
+    pub controller: &'a Controller<Arm2, 2>,
+    pub scenario: &'a Scenario,
+    pub plant: &'a Arm2,
+    pub models: LaneModels<'a>,
+    pub seeds: &'a [u64],
+    pub cancel: &'a AtomicBool,
+}
+
+/// One seed's row under way.
+struct Row {
+    rng: ChaCha8Rng,
+    acc: MetricAccumulator<2>,
+    estimate_error: EstimateErrorAccumulator<2>,
+    /// `Some` once the row is over: the failure's step and message, or a refused step (`None`
+    /// message: the caller recomputes the seed).
+    end: Option<(usize, Option<String>)>,
+}
+
+impl LaneTask for LaneRun<'_> {
+    /// Each seed's row (`None`: recompute it on the scalar path), and whether the batch was
+    /// cancelled.
+    type Output = (Vec<Option<RunResult>>, bool);
+
+    #[inline(always)]
+    fn run<L: Lane>(self) -> Self::Output {
+        let (sc, plant) = (self.scenario, self.plant);
+        let lanes = self.seeds.len().min(L::LANES);
+        // The controller's step is the reset controller's (as `run_loop` clones and resets).
+        let mut ctrl = self.controller.clone();
+        ctrl.reset();
+        let Some(plan) = ctrl.lane_plan() else {
+            return (vec![None; self.seeds.len()], false);
+        };
+        let mut mem = plan.memory::<L>();
+        let mut rows: Vec<Row> = self.seeds[..lanes]
+            .iter()
+            .map(|&seed| Row {
+                rng: rng_for_seed(seed),
+                acc: MetricAccumulator::default(),
+                estimate_error: EstimateErrorAccumulator::default(),
+                end: None,
+            })
+            .collect();
+        let output = *ctrl.models().output();
+        let normal = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
+        let s0: FullState<2, 2> = sc.initial(plant);
+        let mut s: [[L; 2]; 2] =
+            std::array::from_fn(|b| std::array::from_fn(|i| L::splat(s0[(i, b)])));
+        let mut r = sc.reference_at::<2>(0);
+        let (n_steps, ts) = (sc.n_steps(), sc.ts);
+        let check_every = (CANCEL_CHECK_WORK / sc.work_per_step()).clamp(1.0, 4096.0) as usize;
+        let mut countdown = check_every;
+        let lane = |v: &[L; 2], j: usize| {
+            Vector2::new(v[0].to_array().as_ref()[j], v[1].to_array().as_ref()[j])
+        };
+        let pack = |f: &dyn Fn(usize) -> f64| {
+            let mut a = L::splat(0.0).to_array();
+            for (j, v) in a.as_mut().iter_mut().enumerate().take(lanes) {
+                *v = f(j);
+            }
+            L::from_array(a)
+        };
+        for k in 0..n_steps {
+            if rows.iter().all(|row| row.end.is_some()) {
+                break;
+            }
+            countdown -= 1;
+            if countdown == 0 {
+                countdown = check_every;
+                if self.cancel.load(Ordering::Relaxed) {
+                    return (Vec::new(), true);
+                }
+            }
+            let r_next = sc.reference_at::<2>(k + 1);
+            // Each seed's sensor noise, in the scalar loop's order: on q, then on q'.
+            let mut measured = s;
+            for (b, sigma) in [(0, sc.sensor_noise_q), (1, sc.sensor_noise_dq)] {
+                if sigma > 0.0 {
+                    let mut draws = [[0.0; 2]; 8];
+                    for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
+                        *d = [sigma * normal(&mut row.rng), sigma * normal(&mut row.rng)];
+                    }
+                    for i in 0..2 {
+                        measured[b][i] = measured[b][i] + pack(&|j| draws[j][i]);
+                    }
+                }
+            }
+            let out = plan.step(self.models.at(k), &measured, &r, &r_next, &mut mem);
+            let refused = out.failed.bitmask();
+            let mut torque = [[0.0; 2]; 8];
+            let d_fixed = sc.deterministic_disturbance::<2>(k);
+            for (j, row) in rows.iter_mut().enumerate() {
+                if row.end.is_some() {
+                    continue;
+                }
+                if refused & (1 << j) != 0 {
+                    row.end = Some((k, None));
+                    continue;
+                }
+                let mut d = d_fixed;
+                if sc.torque_noise_sigma > 0.0 {
+                    d += SVector::<f64, 2>::from_fn(|_, _| {
+                        sc.torque_noise_sigma * normal(&mut row.rng)
+                    });
+                }
+                let tau = lane(&out.tau, j);
+                torque[j] = (tau + d).into();
+            }
+            let u = [pack(&|j| torque[j][0]), pack(&|j| torque[j][1])];
+            let next = rk4_lanes::<Arm2, L, Libm, 2>(plant, &s, &u, ts, sc.substeps);
+            let settled = k as f64 * ts >= sc.settling_time - 1e-12;
+            for (j, row) in rows.iter_mut().enumerate() {
+                if row.end.is_some() {
+                    continue;
+                }
+                let next_j =
+                    FullState::<2, 2>::from_columns(&[lane(&next[0], j), lane(&next[1], j)]);
+                if !all_finite(&next_j) || next_j.amax() > sc.divergence_bound {
+                    let message = format!(
+                        "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
+                        k as f64 * ts,
+                        sc.divergence_bound
+                    );
+                    row.end = Some((k, Some(message)));
+                    continue;
+                }
+                let e = lane(&s[0], j) - r.q;
+                row.acc.push(&e, &lane(&out.tau, j), settled);
+                if settled {
+                    // The lumped disturbance the step's estimate stood for (as `run_loop`).
+                    let cd = output.measure(&next_j) - lane(&mem.predicted, j);
+                    row.estimate_error.push(&(cd - lane(&mem.current, j)));
+                }
+            }
+            s = next;
+            r = r_next;
+        }
+        let results = rows
+            .iter()
+            .zip(self.seeds)
+            .map(|(row, &seed)| {
+                let (success, message, failed_step) = match &row.end {
+                    None => (true, format!("completed {n_steps} steps"), None),
+                    Some((_, None)) => return None,
+                    Some((k, Some(m))) => (false, m.clone(), Some(*k)),
+                };
+                Some(RunResult {
+                    seed,
+                    metrics: row.acc.finish(),
+                    estimate_error: row.estimate_error.finish(),
+                    success,
+                    message,
+                    failed_step,
+                    trajectory: None,
+                })
+            })
+            .collect();
+        (results, false)
+    }
+}
