@@ -1,8 +1,8 @@
 //! Seeds in lanes against one seed at a time (issue 18), in one run on one thread:
-//! `cargo run --release --example monte_carlo_lanes [seeds] [duration_s]` runs
-//! `monte_carlo_on` of paper_main (stable preset, torque noise) on every path this CPU has and
-//! prints the time per seed-step and the ratio to the one-seed-at-a-time path measured in the
-//! same round (rows are the same bits on every path: the tests in rust/monte_carlo.rs).
+//! `cargo run --release --example monte_carlo_lanes [seeds] [duration_s] [threads]` runs
+//! `monte_carlo_on` of paper_main (stable preset, torque noise) on every path this CPU has, on
+//! `threads` threads (default 1), and prints the wall time per seed-step and the ratio to the
+//! one-seed-at-a-time path measured in the same round (rows are the same bits on every path: the tests in rust/monte_carlo.rs).
 
 use ditsmpc::config::{ControllerConfig, Method};
 use ditsmpc::lanes::Path;
@@ -15,6 +15,7 @@ fn main() -> ditsmpc::Result<()> {
     let mut args = std::env::args().skip(1);
     let n_seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(400);
     let duration: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10.0);
+    let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
     let sc = Scenario::with_reference(
         &Reference::sin_cos(),
         &format!(r#""duration": {duration}, "torque_noise_sigma": 0.025, "settling_time": 5.0"#),
@@ -40,7 +41,7 @@ fn main() -> ditsmpc::Result<()> {
                     &c,
                     &sc,
                     &seeds,
-                    Some(1),
+                    Some(threads),
                     false,
                     &BatchControl::default(),
                     path,

@@ -27,7 +27,7 @@ use crate::simulate::{rng_for_seed, RunResult, CANCEL_CHECK_WORK};
 
 /// Where every lane's model comes from: one per step along the reference, or one fixed.
 #[derive(Clone, Copy)]
-pub enum LaneModels<'a> {
+pub(crate) enum LaneModels<'a> {
     Reference(&'a [PreparedModel<2, 2>]),
     Fixed(&'a PreparedModel<2, 2>),
 }
@@ -45,7 +45,7 @@ impl LaneModels<'_> {
 /// Whether the lane loop runs `scenario` for this controller, and with which models; `None`:
 /// the scalar loop (a configuration the lane step does not cover, a recorded run, friction, a
 /// plant change, a model the controller makes itself).
-pub fn lane_models<'a>(
+pub(crate) fn lane_models<'a>(
     controller: &'a Controller<Arm2, 2>,
     scenario: &Scenario,
     reference: Option<&'a [PreparedModel<2, 2>]>,
@@ -65,8 +65,19 @@ pub fn lane_models<'a>(
     }
 }
 
-/// The lane loop of up to `L::LANES` seeds (a [`LaneTask`]).
-pub struct LaneRun<'a> {
+/// Entry `i` of the first `lanes` seeds' values, one per lane (zero beyond).
+#[inline(always)]
+fn pack<L: Lane>(values: &[[f64; 2]; 8], i: usize, lanes: usize) -> L {
+    let mut a = L::splat(0.0).to_array();
+    for (v, seed) in a.as_mut().iter_mut().zip(values).take(lanes) {
+        *v = seed[i];
+    }
+    L::from_array(a)
+}
+
+/// The lane loop of up to `L::LANES` seeds (a [`LaneTask`]; seeds beyond the lane count are
+/// not run: the caller groups them).
+pub(crate) struct LaneRun<'a> {
     pub controller: &'a Controller<Arm2, 2>,
     pub scenario: &'a Scenario,
     pub plant: &'a Arm2,
@@ -122,13 +133,6 @@ impl LaneTask for LaneRun<'_> {
         let lane = |v: &[L; 2], j: usize| {
             Vector2::new(v[0].to_array().as_ref()[j], v[1].to_array().as_ref()[j])
         };
-        let pack = |f: &dyn Fn(usize) -> f64| {
-            let mut a = L::splat(0.0).to_array();
-            for (j, v) in a.as_mut().iter_mut().enumerate().take(lanes) {
-                *v = f(j);
-            }
-            L::from_array(a)
-        };
         for k in 0..n_steps {
             if rows.iter().all(|row| row.end.is_some()) {
                 break;
@@ -149,8 +153,8 @@ impl LaneTask for LaneRun<'_> {
                     for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
                         *d = [sigma * normal(&mut row.rng), sigma * normal(&mut row.rng)];
                     }
-                    for i in 0..2 {
-                        measured[b][i] = measured[b][i] + pack(&|j| draws[j][i]);
+                    for (i, v) in measured[b].iter_mut().enumerate() {
+                        *v = *v + pack::<L>(&draws, i, lanes);
                     }
                 }
             }
@@ -175,7 +179,7 @@ impl LaneTask for LaneRun<'_> {
                 let tau = lane(&out.tau, j);
                 torque[j] = (tau + d).into();
             }
-            let u = [pack(&|j| torque[j][0]), pack(&|j| torque[j][1])];
+            let u = [pack::<L>(&torque, 0, lanes), pack::<L>(&torque, 1, lanes)];
             let next = rk4_lanes::<Arm2, L, Libm, 2>(plant, &s, &u, ts, sc.substeps);
             let settled = k as f64 * ts >= sc.settling_time - 1e-12;
             for (j, row) in rows.iter_mut().enumerate() {

@@ -32,8 +32,8 @@ pub struct BatchControl {
 
 /// Runs every seed on `n_threads` threads (`None`: one per core); with `record`, each row keeps
 /// its time series (memory then grows with seeds x steps). Stops early with `Error::Cancelled`
-/// once `control.cancel` is set (checked between seeds and inside each run, every few thousand
-/// steps); a seed that diverges is reported in its row, never as an error of the batch. The
+/// once `control.cancel` is set (checked between seeds, or groups of seeds in lanes, and inside
+/// each run, every few thousand steps); a seed that diverges is reported in its row, never as an error of the batch. The
 /// batch's work (seeds x `Scenario::work`) is checked against `MAX_BATCH_WORK` first.
 pub fn monte_carlo<P: Plant<N, K> + 'static, const N: usize, const K: usize>(
     controller: &Controller<P, N, K>,
@@ -60,7 +60,8 @@ where
 /// The lane path `monte_carlo` takes where the lane loop covers a batch: AVX2 when the CPU has
 /// it, else one seed at a time. Not AVX-512: with libm's sines and cosines called lane by lane
 /// (the bits of the scalar runs), its eight lanes were slower than AVX2's four on the
-/// development machine (BENCHMARKS.md, "Seeds in lanes"); `monte_carlo_on` runs any path.
+/// development machine (BENCHMARKS.md, "Seeds in lanes (issue 18), session 12"); `monte_carlo_on`
+/// runs any path.
 pub fn default_lanes() -> Option<Path> {
     Path::Avx2.available().then_some(Path::Avx2)
 }
@@ -85,6 +86,9 @@ where
     scenario.check_batch_work(seeds.len())?;
     let pool = thread_pool(n_threads)?;
     let (plant, models) = prepare_cancellable(controller, scenario, Some(&pool), &control.cancel)?;
+    // Lanes only when every thread gets a full group: with fewer seeds, groups of 4 on fewer
+    // threads are slower than one seed per thread.
+    let lanes = lanes.filter(|p| seeds.len() >= p.lanes() * pool.current_num_threads());
     if let Some(path) = lanes {
         let arm = (controller as &dyn Any).downcast_ref::<Controller<Arm2, 2, 2>>();
         let arm_plant = (&plant as &dyn Any).downcast_ref::<Arm2>();
@@ -96,12 +100,10 @@ where
                 let rows = in_lanes(c, scenario, p, lane_models, seeds, path, &pool, control)?;
                 // A seed whose controller refused a step in its lane: its row from the scalar
                 // loop, which reports the refusal (it has the error's message).
-                return seeds
-                    .iter()
-                    .zip(rows)
-                    .map(|(&seed, row)| match row {
-                        Some(row) => Ok(row),
-                        None => run_cancellable::<Arm2, 2, 2>(
+                let rerun = |(&seed, row): (&u64, Option<RunResult>)| match row {
+                    Some(row) => Ok(row),
+                    None => {
+                        let row = run_cancellable::<Arm2, 2, 2>(
                             c,
                             scenario,
                             p,
@@ -109,9 +111,12 @@ where
                             seed,
                             record,
                             &control.cancel,
-                        ),
-                    })
-                    .collect();
+                        );
+                        control.done.fetch_add(1, Ordering::Relaxed);
+                        row
+                    }
+                };
+                return pool.install(|| seeds.par_iter().zip(rows).map(rerun).collect());
             }
         }
     }
@@ -163,7 +168,10 @@ fn in_lanes(
         if cancelled {
             return Err(Error::Cancelled);
         }
-        control.done.fetch_add(chunk.len(), Ordering::Relaxed);
+        control.done.fetch_add(
+            rows.iter().filter(|r| r.is_some()).count(),
+            Ordering::Relaxed,
+        );
         Ok(rows)
     };
     let groups: Vec<Vec<Option<RunResult>>> = pool.install(|| {
@@ -199,7 +207,8 @@ mod tests {
     /// where the CPU has them) gives each seed's `simulate` row bit for bit: the laws with a
     /// lane form on models along the reference and on a fixed model, with sensor and torque
     /// noise, and with a bound that some seeds leave (their rows end there, at different
-    /// steps, their neighbours' do not). The lane loop is asserted to be taken.
+    /// steps, their neighbours' do not). The lane loop's own rows are compared too (so the
+    /// test fails if a batch silently ran one seed at a time).
     #[test]
     fn every_path_gives_each_seeds_simulate_row() {
         let set = |key: &str, value: serde_json::Value| (key.to_string(), value);
@@ -221,6 +230,8 @@ mod tests {
             sc.sensor_noise_dq = 1e-2;
             sc.torque_noise_sigma = 5.0;
             sc.divergence_bound = bound;
+            sc.settling_time = 1.0;
+            sc.substeps = 2;
             sc
         };
         let paths: Vec<Option<Path>> = [None, Some(Path::Scalar)]
@@ -238,16 +249,37 @@ mod tests {
             for sc in [noisy(1e6), noisy(2.2)] {
                 let (plant, models) =
                     prepare_cancellable(&c, &sc, None, &AtomicBool::new(false)).unwrap();
-                let _ = plant;
-                assert!(
-                    lane_models(&c, &sc, models.as_deref().map(Vec::as_slice), false).is_some(),
-                    "the lane loop covers {:?}",
-                    config.law.method()
-                );
+                let lane_models = lane_models(&c, &sc, models.as_deref().map(Vec::as_slice), false)
+                    .expect("the lane loop covers the batch");
                 let expected: Vec<String> = seeds
                     .iter()
                     .map(|&seed| format!("{:?}", simulate(&c, &sc, seed, false).unwrap()))
                     .collect();
+                // The lane loop itself: every row from it (none handed to the scalar path).
+                let pool = thread_pool(Some(2)).unwrap();
+                for &path in paths.iter().flatten() {
+                    let rows = in_lanes(
+                        &c,
+                        &sc,
+                        &plant,
+                        lane_models,
+                        &seeds,
+                        path,
+                        &pool,
+                        &BatchControl::default(),
+                    )
+                    .unwrap();
+                    let got: Vec<String> = rows
+                        .iter()
+                        .map(|r| format!("{:?}", r.as_ref().expect("a lane row")))
+                        .collect();
+                    assert_eq!(
+                        got,
+                        expected,
+                        "lane loop, {:?} on {path:?}",
+                        config.law.method()
+                    );
+                }
                 diverged += expected
                     .iter()
                     .filter(|r| r.contains("success: false"))
