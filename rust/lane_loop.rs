@@ -4,7 +4,7 @@
 //! (`rk4_lanes`, libm's sines and cosines lane by lane) run on every lane; each seed draws its
 //! own noise from its own stream in the scalar loop's order, and its row's bookkeeping
 //! (divergence, metrics, the estimate's error) is the scalar loop's, on its lane's values. So
-//! row `k` is `simulate(.., seeds[k])` bit for bit (tests below).
+//! row `k` is `simulate(.., seeds[k])` bit for bit (tests in rust/monte_carlo.rs).
 //!
 //! A lane whose controller refuses a step (not expected in a closed loop whose state stays
 //! bounded: the scalar step's error message is not reproduced here) is reported as `None`, and
