@@ -21,9 +21,9 @@ use crate::control::Controller;
 use crate::lanes::{Lane, LaneMask, LaneTask, Libm};
 use crate::linear::PreparedModel;
 use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator};
-use crate::plant::{all_finite, rk4_lanes, Arm2, FullState};
+use crate::plant::{rk4_lanes, Arm2, FullState};
 use crate::scenario::Scenario;
-use crate::simulate::{rng_for_seed, RunResult, CANCEL_CHECK_WORK};
+use crate::simulate::{completed, divergence, rng_for_seed, RunResult, CANCEL_CHECK_WORK};
 
 /// Where every lane's model comes from: one per step along the reference, or one fixed.
 #[derive(Clone, Copy)]
@@ -150,8 +150,11 @@ impl LaneTask for LaneRun<'_> {
             for (b, sigma) in [(0, sc.sensor_noise_q), (1, sc.sensor_noise_dq)] {
                 if sigma > 0.0 {
                     let mut draws = [[0.0; 2]; 8];
+                    // A row that ended draws no more (its stream is its own).
                     for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
-                        *d = [sigma * normal(&mut row.rng), sigma * normal(&mut row.rng)];
+                        if row.end.is_none() {
+                            *d = [sigma * normal(&mut row.rng), sigma * normal(&mut row.rng)];
+                        }
                     }
                     for (i, v) in measured[b].iter_mut().enumerate() {
                         *v = *v + pack::<L>(&draws, i, lanes);
@@ -188,12 +191,7 @@ impl LaneTask for LaneRun<'_> {
                 }
                 let next_j =
                     FullState::<2, 2>::from_columns(&[lane(&next[0], j), lane(&next[1], j)]);
-                if !all_finite(&next_j) || next_j.amax() > sc.divergence_bound {
-                    let message = format!(
-                        "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
-                        k as f64 * ts,
-                        sc.divergence_bound
-                    );
+                if let Some(message) = divergence(&next_j, k, sc) {
                     row.end = Some((k, Some(message)));
                     continue;
                 }
@@ -213,7 +211,7 @@ impl LaneTask for LaneRun<'_> {
             .zip(self.seeds)
             .map(|(row, &seed)| {
                 let (success, message, failed_step) = match &row.end {
-                    None => (true, format!("completed {n_steps} steps"), None),
+                    None => (true, completed(n_steps), None),
                     Some((_, None)) => return None,
                     Some((k, Some(m))) => (false, m.clone(), Some(*k)),
                 };

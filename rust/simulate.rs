@@ -364,15 +364,8 @@ where
                 d += Scenario::friction_torque(f, &plant.link(&s).dq);
             }
             let next = plant.step(&s, &(out.tau + d), ts, scenario.substeps);
-            if !all_finite(&next) || next.amax() > scenario.divergence_bound {
-                failure = Some((
-                    k,
-                    format!(
-                        "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
-                        k as f64 * ts,
-                        scenario.divergence_bound
-                    ),
-                ));
+            if let Some(message) = divergence(&next, k, scenario) {
+                failure = Some((k, message));
                 break 'segments;
             }
             let e = plant.link(&s).q - r.q;
@@ -420,7 +413,7 @@ where
     }
 
     let (success, message, failed_step) = match failure {
-        None => (true, format!("completed {n_steps} steps"), None),
+        None => (true, completed(n_steps), None),
         Some((k, m)) => (false, m, Some(k)),
     };
     (
@@ -435,6 +428,28 @@ where
         },
         stopped,
     )
+}
+
+/// A run's failure at step `k` if its next state `next` is not finite or leaves the scenario's
+/// bound (the message of its row). Shared with the lane loop (lane_loop.rs).
+#[inline]
+pub(crate) fn divergence<const N: usize, const K: usize>(
+    next: &FullState<N, K>,
+    k: usize,
+    scenario: &Scenario,
+) -> Option<String> {
+    (!all_finite(next) || next.amax() > scenario.divergence_bound).then(|| {
+        format!(
+            "diverged at step {k} (t = {:.2} s): |state| left the bound {}",
+            k as f64 * scenario.ts,
+            scenario.divergence_bound
+        )
+    })
+}
+
+/// The message of a row that ran all its `n_steps` steps.
+pub(crate) fn completed(n_steps: usize) -> String {
+    format!("completed {n_steps} steps")
 }
 
 /// `prepare` then `run`: one simulation of `scenario` with `seed`.
