@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::control::Controller;
-use crate::lanes::{Lane, LaneMask, LaneTask, Libm};
+use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
 use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator};
 use crate::plant::{rk4_lanes, Arm2, FullState};
@@ -183,7 +183,7 @@ impl LaneTask for LaneRun<'_> {
                 torque[j] = (tau + d).into();
             }
             let u = [pack::<L>(&torque, 0, lanes), pack::<L>(&torque, 1, lanes)];
-            let next = rk4_lanes::<Arm2, L, Libm, 2>(plant, &s, &u, ts, sc.substeps);
+            let next = rk4_lanes::<Arm2, L, PlantTrig, 2>(plant, &s, &u, ts, sc.substeps);
             let settled = k as f64 * ts >= sc.settling_time - 1e-12;
             for (j, row) in rows.iter_mut().enumerate() {
                 if row.end.is_some() {

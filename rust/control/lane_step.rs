@@ -28,7 +28,7 @@ use super::controller::Memory;
 use super::estimator::EstimatorKind;
 use super::law::{mat_vec_lanes, AnyLaw, LaneInput};
 use super::surface::SurfaceParams;
-use crate::lanes::{Lane, Libm};
+use crate::lanes::{Lane, SurfacePow};
 use crate::linear::{OutputMap, PreparedModel};
 use crate::plant::State;
 
@@ -185,7 +185,7 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         let innovation: [L; N] = std::array::from_fn(|i| cd[i] - mem.current[i]);
         let e: [L; N] = std::array::from_fn(|i| y[i] - y_r[i]);
         let h = self.surface.surface_lanes(&e, &mem.f_prev);
-        let mut f = self.surface.integrate_lanes::<L, Libm, N>(&e, &mem.f_prev);
+        let mut f = self.surface.integrate_lanes::<L, SurfacePow, N>(&e, &mem.f_prev);
         // Eq. 16's right-hand side, in the order of `Controller::advance`.
         let (lambda1, ratio) = (
             L::splat(self.lambda1),

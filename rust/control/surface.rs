@@ -1,14 +1,15 @@
 //! The integral terminal sliding function (eqs. 10-11), written once over [`Lane`] (issue 18):
-//! the `f64` methods are the instances with one lane and libm's `powf`.
+//! the `f64` methods are the instances with one lane and [`SurfacePow`] (libm's `powf`), the
+//! source the lanes of a Monte Carlo batch take too, so that they give the same bits.
 
 use nalgebra::SVector;
 
-use crate::lanes::{Lane, Libm, PowSource};
+use crate::lanes::{Lane, PowSource, SurfacePow};
 
 /// The sign-preserving power `sig(x)^a = |x|^a sign(x)` (the [reading] of `e^alpha` for negative `e`).
 #[inline]
 pub fn sig_pow(x: f64, alpha: f64) -> f64 {
-    sig_pow_lanes::<f64, Libm>(x, alpha)
+    sig_pow_lanes::<f64, SurfacePow>(x, alpha)
 }
 
 /// `sig(x)^a` of every lane, `|x|^a` from `P`.
@@ -47,7 +48,7 @@ impl SurfaceParams {
         f_prev: &SVector<f64, N>,
     ) -> SVector<f64, N> {
         let (e, f_prev): ([f64; N], [f64; N]) = ((*e).into(), (*f_prev).into());
-        SVector::from(self.integrate_lanes::<f64, Libm, N>(&e, &f_prev))
+        SVector::from(self.integrate_lanes::<f64, SurfacePow, N>(&e, &f_prev))
     }
 
     /// [`surface`](Self::surface) of every lane.
@@ -68,10 +69,16 @@ impl SurfaceParams {
         e: &[L; N],
         f_prev: &[L; N],
     ) -> [L; N] {
+        // sig(e)^alpha as in `sig_pow_lanes`, the powers of all joints asked for together.
         let scale = L::splat(self.integral_scale);
+        let mut a = *e;
+        for v in &mut a {
+            *v = v.abs();
+        }
+        let p = P::pow_each(a, self.alpha);
         let mut f = *f_prev;
         for i in 0..N {
-            f[i] = f_prev[i] + scale * sig_pow_lanes::<L, P>(e[i], self.alpha);
+            f[i] = f_prev[i] + scale * p[i].copysign(e[i]);
         }
         f
     }
@@ -111,11 +118,12 @@ mod tests {
 
     /// The lane forms on every path: with `Libm`, the nalgebra form of eqs. 10-11 as it was
     /// written before (its own expressions, below) bit for bit; with `Kernel`, the scalar
-    /// twin's bits on every vector path and within 1e-15 of libm's.
+    /// twin's bits on every vector path (the twin takes the joints in an SSE2 pair) and within
+    /// 1e-15 of libm's; the controller's methods are the scalar instance with `SurfacePow`.
     #[test]
     fn lane_surface_matches_the_scalar_surface() {
         use crate::lanes::testing::{bits_nan_as_nan, lane_of, vector_paths_here};
-        use crate::lanes::{run_on, Kernel, LaneTask, Path};
+        use crate::lanes::{run_on, Kernel, LaneTask, Libm, Path};
         use rand::{Rng, SeedableRng};
         use std::marker::PhantomData;
 
@@ -207,13 +215,24 @@ mod tests {
                 [h[0], h[1], f[0], f[1]]
             })
             .collect();
+        assert_eq!(run(Path::Scalar, false), expected);
+        // The scalar twin evaluates the two joints' powers together (an SSE2 pair on x86-64);
+        // the vector paths below, one joint at a time.
+        let twin = run(Path::Scalar, true);
+        assert_ne!(twin, expected, "the kernel's bits are not libm's");
+        let source = bits_nan_as_nan(&run_on(
+            Path::Scalar,
+            Surface::<SurfacePow> {
+                p,
+                inputs: &inputs,
+                source: PhantomData,
+            },
+        ));
         assert_eq!(
             bits_nan_as_nan(&wrappers),
-            expected,
-            "the controller's methods"
+            source,
+            "the controller's methods take SurfacePow"
         );
-        assert_eq!(run(Path::Scalar, false), expected);
-        let twin = run(Path::Scalar, true);
         for ((k, l), v) in twin.iter().zip(&expected).zip(&inputs) {
             assert_eq!(k[..2], l[..2], "h takes no power");
             for j in 2..4 {

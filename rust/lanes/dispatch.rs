@@ -35,6 +35,8 @@ fn run_avx512<T: LaneTask>(task: T) -> T::Output {
 pub fn run_on<T: LaneTask>(path: Path, task: T) -> T::Output {
     match path {
         #[cfg(target_arch = "x86_64")]
+        Path::Sse2 => task.run::<super::F64x2>(),
+        #[cfg(target_arch = "x86_64")]
         Path::Avx2 if path.available() => {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { run_avx2(task) }

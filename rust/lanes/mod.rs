@@ -51,6 +51,8 @@ mod dispatch;
 pub mod pow;
 mod scalar;
 pub mod source;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod sse2;
 pub mod trig;
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
@@ -59,8 +61,10 @@ use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
 pub(crate) use avx2::F64x4;
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx512::F64x8;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use sse2::F64x2;
 pub use dispatch::{run_on, try_run_on, LaneTask};
-pub use source::{Kernel, Libm, PowSource, TrigSource};
+pub use source::{Kernel, Libm, PlantTrig, PowSource, SurfacePow, TrigSource};
 
 /// The lane mask of a [`Lane`] type: one boolean per lane (`bool` for the scalar twin; for
 /// AVX2, a lane is true when the sign bit of its 64-bit pattern is set, as `blendv` and
@@ -205,6 +209,8 @@ pub(crate) fn round_by_shifter<L: Lane>(t: L) -> (L, L) {
 pub enum Path {
     /// The scalar twin (`f64`, one lane).
     Scalar,
+    /// Two lanes of SSE2 (x86-64 only, where every CPU has it).
+    Sse2,
     /// Four lanes of AVX2 (x86-64 only).
     Avx2,
     /// Eight lanes of AVX-512F (x86-64 only).
@@ -213,9 +219,9 @@ pub enum Path {
 
 impl Path {
     /// Every path, narrowest first.
-    pub const ALL: [Path; 3] = [Path::Scalar, Path::Avx2, Path::Avx512];
+    pub const ALL: [Path; 4] = [Path::Scalar, Path::Sse2, Path::Avx2, Path::Avx512];
     /// The vector paths, narrowest first (`ALL` without the scalar twin).
-    pub const VECTOR: [Path; 2] = [Path::ALL[1], Path::ALL[2]];
+    pub const VECTOR: [Path; 3] = [Path::ALL[1], Path::ALL[2], Path::ALL[3]];
 
     /// The widest path this CPU can run.
     pub fn best() -> Path {
@@ -230,6 +236,7 @@ impl Path {
     pub fn available(self) -> bool {
         match self {
             Path::Scalar => true,
+            Path::Sse2 => cfg!(target_arch = "x86_64"),
             #[cfg(target_arch = "x86_64")]
             Path::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
@@ -243,6 +250,7 @@ impl Path {
     pub fn lanes(self) -> usize {
         match self {
             Path::Scalar => 1,
+            Path::Sse2 => 2,
             Path::Avx2 => 4,
             Path::Avx512 => 8,
         }
@@ -252,6 +260,7 @@ impl Path {
     pub fn name(self) -> &'static str {
         match self {
             Path::Scalar => "scalar",
+            Path::Sse2 => "sse2",
             Path::Avx2 => "avx2",
             Path::Avx512 => "avx512",
         }

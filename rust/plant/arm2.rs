@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use super::{AccelJacobian, LaneArm, RigidArm, State};
 use crate::error::{check_positive, Error, Result};
 use crate::lanes::Lane;
-use crate::lanes::{Libm, TrigSource};
+use crate::lanes::{PlantTrig, TrigSource};
 
 /// Parameters of eqs. 83-85. `g2` equals `q02` only by coincidence: they are separate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -214,7 +214,8 @@ impl Angles {
 }
 
 impl LaneArm<2> for Arm2 {
-    /// With [`Libm`] in one lane this is [`RigidArm::acceleration`] bit for bit (it is its body).
+    /// With [`PlantTrig`] in one lane this is [`RigidArm::acceleration`] bit for bit (it is its
+    /// body); with `Libm`, the arm's libm form (nalgebra's products, tested below).
     #[inline(always)]
     fn acceleration_lanes<L: Lane, T: TrigSource>(
         &self,
@@ -222,8 +223,7 @@ impl LaneArm<2> for Arm2 {
         dq: [L; 2],
         tau: [L; 2],
     ) -> [L; 2] {
-        let sc1 = T::sin_cos(q[0]);
-        let sc2 = T::sin_cos(q[1]);
+        let (sc1, sc2) = T::sin_cos2(q[0], q[1]);
         let c12 = T::cos_sum(q[0], q[1], sc1, sc2);
         self.acceleration_from((sc1, sc2, c12), dq, tau)
     }
@@ -261,7 +261,7 @@ impl RigidArm<2> for Arm2 {
 
     #[inline]
     fn acceleration(&self, s: &State<2>, tau: &Vector2<f64>) -> Vector2<f64> {
-        let [a, b] = self.acceleration_lanes::<f64, Libm>(
+        let [a, b] = self.acceleration_lanes::<f64, PlantTrig>(
             [s.q[0], s.q[1]],
             [s.dq[0], s.dq[1]],
             [tau[0], tau[1]],
@@ -312,7 +312,7 @@ impl RigidArm<2> for Arm2 {
 mod tests {
     use super::*;
     use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
-    use crate::lanes::Kernel;
+    use crate::lanes::{Kernel, Libm};
     use crate::lanes::{run_on, LaneTask, Path};
     use std::marker::PhantomData;
 
@@ -351,7 +351,7 @@ mod tests {
     }
 
     /// The Jacobians as `accel_jacobians` computed them before the angles were shared
-    /// (separate `sin`/`cos` calls, `q''` through `acceleration`, `M^-1` at `cos q2` per
+    /// (separate `sin`/`cos` calls, `q''` through libm's `acceleration`, `M^-1` at `cos q2` per
     /// column): the independent reference of `shared_angles_change_no_bit`.
     fn separate_calls_jacobians(arm: &Arm2, s: &State<2>, tau: &Vector2<f64>) -> AccelJacobian<2> {
         let (q, dq) = (&s.q, &s.dq);
@@ -359,7 +359,13 @@ mod tests {
         let (s2, c2) = (q[1].sin(), q[1].cos());
         let s1 = q[0].sin();
         let s12 = (q[0] + q[1]).sin();
-        let qdd = RigidArm::acceleration(arm, s, tau);
+        // The models keep libm's angles (the plant's `acceleration` takes the lane kernel's).
+        let [a0, a1] = arm.acceleration_lanes::<f64, Libm>(
+            [q[0], q[1]],
+            [dq[0], dq[1]],
+            [tau[0], tau[1]],
+        );
+        let qdd = Vector2::new(a0, a1);
         let dm_dq2 = Matrix2::new(-2.0 * b * s2, -b * s2, -b * s2, 0.0);
         let dc_dq2 = Vector2::new(
             -b * c2 * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]),
@@ -489,8 +495,9 @@ mod tests {
     }
 
     /// With `Libm`, every path gives the nalgebra form's `q''` bit for bit (NaN as NaN); with
-    /// `Kernel`, every vector path gives the kernel's scalar twin, and the twin is within
-    /// 1e-12 of libm's on the finite inputs within the kernel's range.
+    /// `Kernel`, every vector path gives the kernel's scalar twin, which is the library's
+    /// `RigidArm::acceleration`, and the twin is within 1e-12 of libm's on the finite inputs
+    /// within the kernel's range.
     #[test]
     fn lane_acceleration_matches_the_scalar_arm() {
         let arm = Arm2::default();
@@ -505,6 +512,15 @@ mod tests {
             expected
         );
         let twin = accel::<Kernel>(Path::Scalar, &arm, &inputs);
+        let library: Vec<[f64; 2]> = inputs
+            .iter()
+            .map(|s| {
+                let st = State::new(Vector2::new(s[0], s[1]), Vector2::new(s[2], s[3]));
+                let a = RigidArm::acceleration(&arm, &st, &Vector2::new(s[4], s[5]));
+                [a[0], a[1]]
+            })
+            .collect();
+        assert_eq!(bits_nan_as_nan(&library), bits_nan_as_nan(&twin));
         let mut compared = 0;
         for ((k, l), s) in twin.iter().zip(&reference).zip(&inputs) {
             if s.iter().all(|v| v.is_finite() && v.abs() < 1e3) {

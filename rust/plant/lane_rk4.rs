@@ -1,7 +1,7 @@
 //! A rigid arm's RK4 step over [`Lane`]s (issue 18, docs/SIMD.md): the closed loop of 4 or 8
-//! seeds at once integrates each lane's arm with it. With [`Libm`] in one lane it is
-//! [`rk4`](super::rk4) of the arm bit for bit (the same operations, entry by entry, in the same
-//! order; tested below), so the scalar path can take it over when it adopts the lane kernel.
+//! seeds at once integrates each lane's arm with it. With the arm's source
+//! ([`PlantTrig`](crate::lanes::PlantTrig)) in one lane it is [`rk4`](super::rk4) of the arm bit
+//! for bit (the same operations, entry by entry, in the same order; tested below).
 
 use super::RigidArm;
 use crate::lanes::Lane;
@@ -11,7 +11,8 @@ use crate::lanes::TrigSource;
 use crate::lanes::Libm;
 
 /// A rigid arm whose `q''` is written once over [`Lane`], generic over where its sines and
-/// cosines come from; its `f64` instance with [`Libm`] must be [`RigidArm::acceleration`].
+/// cosines come from; its `f64` instance with [`PlantTrig`](crate::lanes::PlantTrig) must be
+/// [`RigidArm::acceleration`] (with [`Libm`], libm's form of the same formulas).
 pub trait LaneArm<const N: usize>: RigidArm<N> {
     /// `q'' = M^-1 (tau - C q' - G)` of every lane.
     fn acceleration_lanes<L: Lane, T: TrigSource>(
@@ -80,7 +81,7 @@ mod tests {
     use super::*;
     use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
     use crate::lanes::{run_on, LaneTask, Path};
-    use crate::lanes::{Kernel, Libm};
+    use crate::lanes::{Libm, PlantTrig};
     use crate::plant::{Arm2, FullState, Plant};
     use nalgebra::{SMatrix, Vector2};
     use std::marker::PhantomData;
@@ -120,9 +121,10 @@ mod tests {
         bits_nan_as_nan(&run_on(path, task))
     }
 
-    /// With `Libm`, every path gives the library's `Plant::step` of the arm bit for bit (NaN as
-    /// NaN; special inputs mixed into the lane groups); with `Kernel`, every vector path gives
-    /// its scalar twin bit for bit.
+    /// The library's `Plant::step` of the arm is the scalar instance with `PlantTrig`, and every
+    /// path gives it bit for bit (NaN as NaN; special inputs mixed into the lane groups); with
+    /// `Libm`, every vector path gives libm's scalar instance bit for bit, and those bits are
+    /// not the kernel's (so the comparisons can tell the sources apart).
     #[test]
     fn lane_step_is_the_library_step() {
         let arm = Arm2::default();
@@ -140,12 +142,12 @@ mod tests {
                 })
                 .collect();
             let library = bits_nan_as_nan(&library);
-            assert_eq!(step::<Libm>(Path::Scalar, &inputs, substeps), library);
-            let twin = step::<Kernel>(Path::Scalar, &inputs, substeps);
-            assert_ne!(twin, library, "the kernel's bits are not libm's");
+            assert_eq!(step::<PlantTrig>(Path::Scalar, &inputs, substeps), library);
+            let libm = step::<Libm>(Path::Scalar, &inputs, substeps);
+            assert_ne!(libm, library, "the kernel's bits are not libm's");
             for path in vector_paths_here("rk4_lanes") {
-                assert_eq!(step::<Libm>(path, &inputs, substeps), library, "{path:?}");
-                assert_eq!(step::<Kernel>(path, &inputs, substeps), twin, "{path:?}");
+                assert_eq!(step::<Libm>(path, &inputs, substeps), libm, "{path:?}");
+                assert_eq!(step::<PlantTrig>(path, &inputs, substeps), library, "{path:?}");
             }
         }
     }
