@@ -3,6 +3,8 @@
 //! `monte_carlo_on` of paper_main (stable preset, torque noise) on every path this CPU has, on
 //! `threads` threads (default 1), and prints the wall time per seed-step and the ratio to the
 //! one-seed-at-a-time path measured in the same round (rows are the same bits on every path: the tests in rust/monte_carlo.rs).
+//! A fourth argument, a path's name or `none` (one seed at a time), runs only that path, once,
+//! for DITSMPC: for a profiler (`valgrind --tool=callgrind`).
 
 use ditsmpc::config::{ControllerConfig, Method};
 use ditsmpc::lanes::Path;
@@ -16,6 +18,9 @@ fn main() -> ditsmpc::Result<()> {
     let n_seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(400);
     let duration: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10.0);
     let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
+    // An optional path name (`scalar`, `sse2`, `avx2`, `avx512`, `none`): run only that one,
+    // one round, one law (DITSMPC), for a profiler.
+    let only: Option<Option<Path>> = args.next().map(|a| Path::from_name(&a));
     let sc = Scenario::with_reference(
         &Reference::sin_cos(),
         &format!(r#""duration": {duration}, "torque_noise_sigma": 0.025, "settling_time": 5.0"#),
@@ -25,15 +30,20 @@ fn main() -> ditsmpc::Result<()> {
     let paths = [
         None,
         Some(Path::Scalar),
+        Some(Path::Sse2),
         Some(Path::Avx2),
         Some(Path::Avx512),
     ];
-    for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+    let (methods, rounds) = match only {
+        Some(_) => (&[Method::Ditsmpc][..], 1),
+        None => (&[Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc][..], 3),
+    };
+    for &method in methods {
         let c = Controller::new(Arm2::default(), ControllerConfig::stable(method))?;
-        for round in 0..3 {
+        for round in 0..rounds {
             let mut base = f64::NAN;
             for path in paths {
-                if path.is_some_and(|p| !p.available()) {
+                if path.is_some_and(|p| !p.available()) || only.is_some_and(|o| o != path) {
                     continue;
                 }
                 let t = Instant::now();

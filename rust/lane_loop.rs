@@ -1,7 +1,7 @@
 //! The closed loop of several seeds at once, one seed per SIMD lane (issue 18, item 5): the
 //! 2-DOF arm, a controller with a lane plan (`Controller::lane_plan`), its models fixed or along
 //! the reference. Per step, the controller (`LanePlan::step`) and the plant's RK4
-//! (`rk4_lanes`, libm's sines and cosines lane by lane) run on every lane; each seed draws its
+//! (`rk4_lanes`, the lane kernel's sines and cosines, `lanes::PlantTrig`) run on every lane; each seed draws its
 //! own noise from its own stream in the scalar loop's order, and its row's bookkeeping
 //! (divergence, metrics, the estimate's error) is the scalar loop's, on its lane's values. So
 //! row `k` is `simulate(.., seeds[k])` bit for bit (tests in rust/monte_carlo.rs).
@@ -21,7 +21,7 @@ use crate::control::Controller;
 use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
 use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator};
-use crate::plant::{rk4_lanes, Arm2, FullState};
+use crate::plant::{rk4_lanes, Arm2, FullState, State};
 use crate::scenario::Scenario;
 use crate::simulate::{completed, divergence, rng_for_seed, RunResult, CANCEL_CHECK_WORK};
 
@@ -65,6 +65,28 @@ pub(crate) fn lane_models<'a>(
     }
 }
 
+/// What every seed of a batch sees at each step and no seed changes: the reference `r(k)`
+/// (`k = 0..=n_steps`) and the deterministic disturbance `d(k)`, computed once per batch rather
+/// than once per group of lanes (the reference's libm `sin_cos` were 18 % of the lane loop's
+/// instructions; BENCHMARKS.md, session 13). The same calls as the scalar loop makes, so the
+/// same bits.
+pub(crate) struct LaneTrack {
+    reference: Vec<State<2>>,
+    disturbance: Vec<SVector<f64, 2>>,
+}
+
+impl LaneTrack {
+    pub(crate) fn new(scenario: &Scenario) -> Self {
+        let n = scenario.n_steps();
+        Self {
+            reference: (0..=n).map(|k| scenario.reference_at::<2>(k)).collect(),
+            disturbance: (0..n)
+                .map(|k| scenario.deterministic_disturbance::<2>(k))
+                .collect(),
+        }
+    }
+}
+
 /// Entry `i` of the first `lanes` seeds' values, one per lane (zero beyond).
 #[inline(always)]
 fn pack<L: Lane>(values: &[[f64; 2]; 8], i: usize, lanes: usize) -> L {
@@ -82,6 +104,7 @@ pub(crate) struct LaneRun<'a> {
     pub scenario: &'a Scenario,
     pub plant: &'a Arm2,
     pub models: LaneModels<'a>,
+    pub track: &'a LaneTrack,
     pub seeds: &'a [u64],
     pub cancel: &'a AtomicBool,
 }
@@ -126,7 +149,8 @@ impl LaneTask for LaneRun<'_> {
         let s0: FullState<2, 2> = sc.initial(plant);
         let mut s: [[L; 2]; 2] =
             std::array::from_fn(|b| std::array::from_fn(|i| L::splat(s0[(i, b)])));
-        let mut r = sc.reference_at::<2>(0);
+        let track = self.track;
+        let mut r = track.reference[0];
         let (n_steps, ts) = (sc.n_steps(), sc.ts);
         let check_every = (CANCEL_CHECK_WORK / sc.work_per_step()).clamp(1.0, 4096.0) as usize;
         let mut countdown = check_every;
@@ -144,7 +168,7 @@ impl LaneTask for LaneRun<'_> {
                     return (Vec::new(), true);
                 }
             }
-            let r_next = sc.reference_at::<2>(k + 1);
+            let r_next = track.reference[k + 1];
             // Each seed's sensor noise, in the scalar loop's order: on q, then on q'.
             let mut measured = s;
             for (b, sigma) in [(0, sc.sensor_noise_q), (1, sc.sensor_noise_dq)] {
@@ -164,7 +188,7 @@ impl LaneTask for LaneRun<'_> {
             let out = plan.step(self.models.at(k), &measured, &r, &r_next, &mut mem);
             let refused = out.failed.bitmask();
             let mut torque = [[0.0; 2]; 8];
-            let d_fixed = sc.deterministic_disturbance::<2>(k);
+            let d_fixed = track.disturbance[k];
             for (j, row) in rows.iter_mut().enumerate() {
                 if row.end.is_some() {
                     continue;

@@ -10,7 +10,7 @@ use std::any::Any;
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
-use crate::lane_loop::{lane_models, LaneModels, LaneRun};
+use crate::lane_loop::{lane_models, LaneModels, LaneRun, LaneTrack};
 use crate::lanes::{run_on, Path};
 use crate::linear::{Dims, Discretize};
 use crate::plant::{Arm2, Plant};
@@ -152,6 +152,7 @@ fn in_lanes(
     control: &BatchControl,
 ) -> Result<Vec<Option<RunResult>>> {
     let width = if path.available() { path.lanes() } else { 1 };
+    let track = LaneTrack::new(scenario);
     let group = |chunk: &[u64]| -> Result<Vec<Option<RunResult>>> {
         if control.cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -161,6 +162,7 @@ fn in_lanes(
             scenario,
             plant,
             models,
+            track: &track,
             seeds: chunk,
             cancel: &control.cancel,
         };
@@ -232,6 +234,14 @@ mod tests {
             sc.divergence_bound = bound;
             sc.settling_time = 1.0;
             sc.substeps = 2;
+            // The shared track's disturbances (lane_loop::LaneTrack): constant and sinusoidal.
+            sc.constant_disturbance = Some(vec![0.5, -0.25]);
+            sc.sinusoidal_disturbances = vec![crate::scenario::SinusoidalDisturbance {
+                joint: 1,
+                amplitude: 2.0,
+                omega: 3.0,
+                phase: 0.1,
+            }];
             sc
         };
         let paths: Vec<Option<Path>> = [None, Some(Path::Scalar)]

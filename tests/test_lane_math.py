@@ -39,9 +39,9 @@ def ulp_error(computed, exact):
 
 
 def paths():
-    """The paths this CPU can run (scalar always; avx2 and avx512 if present)."""
+    """The paths this CPU can run (scalar always; sse2 on x86-64, avx2 and avx512 if present)."""
     found = ["scalar"]
-    for path in ("avx2", "avx512"):
+    for path in ("sse2", "avx2", "avx512"):
         try:
             _core._lane_math("sin", np.zeros(1), path=path)
             found.append(path)
@@ -138,7 +138,7 @@ def test_bad_arguments():
         _core._lane_math("pow", np.zeros(3))
     with pytest.raises(ParameterError, match="y"):
         _core._lane_math("sin", np.zeros(3), y=1.0)
-    with pytest.raises(ParameterError, match='path.*"scalar", "avx2", "avx512" or "best"'):
+    with pytest.raises(ParameterError, match='path.*"scalar", "sse2", "avx2", "avx512" or "best"'):
         _core._lane_math("sin", np.zeros(3), path="neon")
     with pytest.raises(ValueError, match="x"):
         _core._lane_math("sin", np.zeros((2, 2)))

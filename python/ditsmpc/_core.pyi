@@ -1509,7 +1509,7 @@ class SerialArm(Plant):
         """
 def _lane_math(function: str, x: _ArrayLike, y: Optional[float] = None, path: str = "scalar") -> _Array:
     """The lane math kernels (rust/lanes/: ``"sin"``, ``"cos"``, ``"pow"`` = ``x**y`` for
-    ``x >= 0``, ``0 < y <= 4``) on the ``"scalar"``, ``"avx2"``, ``"avx512"`` or ``"best"`` path: the test
+    ``x >= 0``, ``0 < y <= 4``) on the ``"scalar"``, ``"sse2"``, ``"avx2"``, ``"avx512"`` or ``"best"`` path: the test
     helper of tests/test_lane_math.py (accuracy against mpmath, bit-identity of the paths)."""
 def _constrained_qp(cb: _ArrayLike, u_eq: _ArrayLike, h: _ArrayLike, innovation: _ArrayLike, tau_prev: _ArrayLike, tau_max: _ArrayLike, dtau_max: _ArrayLike, N: int, Nc: int, lambda1: float, Y: float, solver: str = "active_set") -> Dict[str, Any]:
     """One constrained DITSMPC QP (docs/CONSTRAINTS.md) for 2 joints, outside a controller:

@@ -185,7 +185,9 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         let innovation: [L; N] = std::array::from_fn(|i| cd[i] - mem.current[i]);
         let e: [L; N] = std::array::from_fn(|i| y[i] - y_r[i]);
         let h = self.surface.surface_lanes(&e, &mem.f_prev);
-        let mut f = self.surface.integrate_lanes::<L, SurfacePow, N>(&e, &mem.f_prev);
+        let mut f = self
+            .surface
+            .integrate_lanes::<L, SurfacePow, N>(&e, &mem.f_prev);
         // Eq. 16's right-hand side, in the order of `Controller::advance`.
         let (lambda1, ratio) = (
             L::splat(self.lambda1),

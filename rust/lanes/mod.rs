@@ -61,10 +61,10 @@ use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
 pub(crate) use avx2::F64x4;
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx512::F64x8;
-#[cfg(target_arch = "x86_64")]
-pub(crate) use sse2::F64x2;
 pub use dispatch::{run_on, try_run_on, LaneTask};
 pub use source::{Kernel, Libm, PlantTrig, PowSource, SurfacePow, TrigSource};
+#[cfg(target_arch = "x86_64")]
+pub(crate) use sse2::F64x2;
 
 /// The lane mask of a [`Lane`] type: one boolean per lane (`bool` for the scalar twin; for
 /// AVX2, a lane is true when the sign bit of its 64-bit pattern is set, as `blendv` and

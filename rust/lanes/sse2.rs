@@ -193,6 +193,10 @@ impl Lane for F64x2 {
     #[inline(always)]
     fn bit_set(self, n: u32) -> M64x2 {
         let top = self.bits_shl(63 - (n & 63)).int();
-        M64x2(unsafe { _mm_castsi128_pd(_mm_shuffle_epi32::<0b11_11_01_01>(_mm_srai_epi32::<31>(top))) })
+        M64x2(unsafe {
+            _mm_castsi128_pd(_mm_shuffle_epi32::<0b11_11_01_01>(_mm_srai_epi32::<31>(
+                top,
+            )))
+        })
     }
 }

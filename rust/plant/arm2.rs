@@ -312,8 +312,8 @@ impl RigidArm<2> for Arm2 {
 mod tests {
     use super::*;
     use crate::lanes::testing::{arm_inputs, bits_nan_as_nan, lane_of, vector_paths_here};
-    use crate::lanes::{Kernel, Libm};
     use crate::lanes::{run_on, LaneTask, Path};
+    use crate::lanes::{Kernel, Libm};
     use std::marker::PhantomData;
 
     /// `acceleration_lanes::<L, T>` of every input, lane group by lane group.
@@ -360,11 +360,8 @@ mod tests {
         let s1 = q[0].sin();
         let s12 = (q[0] + q[1]).sin();
         // The models keep libm's angles (the plant's `acceleration` takes the lane kernel's).
-        let [a0, a1] = arm.acceleration_lanes::<f64, Libm>(
-            [q[0], q[1]],
-            [dq[0], dq[1]],
-            [tau[0], tau[1]],
-        );
+        let [a0, a1] =
+            arm.acceleration_lanes::<f64, Libm>([q[0], q[1]], [dq[0], dq[1]], [tau[0], tau[1]]);
         let qdd = Vector2::new(a0, a1);
         let dm_dq2 = Matrix2::new(-2.0 * b * s2, -b * s2, -b * s2, 0.0);
         let dc_dq2 = Vector2::new(

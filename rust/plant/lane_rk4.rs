@@ -147,7 +147,11 @@ mod tests {
             assert_ne!(libm, library, "the kernel's bits are not libm's");
             for path in vector_paths_here("rk4_lanes") {
                 assert_eq!(step::<Libm>(path, &inputs, substeps), libm, "{path:?}");
-                assert_eq!(step::<PlantTrig>(path, &inputs, substeps), library, "{path:?}");
+                assert_eq!(
+                    step::<PlantTrig>(path, &inputs, substeps),
+                    library,
+                    "{path:?}"
+                );
             }
         }
     }

@@ -9,8 +9,8 @@ use crate::error::Error;
 use crate::lanes::{pow, trig, Path};
 
 /// `function` (`"sin"`, `"cos"` or `"pow"`, the last `x^y` by `pow_positive`) of every entry of
-/// the 1-D array `x` (any real values, also non-finite) on `path` (`"scalar"`, `"avx2"`,
-/// `"avx512"`, `"best"`). `y` is required for `"pow"` and refused otherwise.
+/// the 1-D array `x` (any real values, also non-finite) on `path` (`"scalar"`, `"sse2"`,
+/// `"avx2"`, `"avx512"`, `"best"`). `y` is required for `"pow"` and refused otherwise.
 #[pyfunction]
 #[pyo3(name = "_lane_math", signature = (function, x, y=None, path="scalar"))]
 pub fn lane_math<'py>(
