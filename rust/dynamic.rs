@@ -12,8 +12,9 @@ use crate::control::config::ControllerConfig;
 use crate::control::restore::Document;
 use crate::control::Controller;
 use crate::error::{check_len, Error, Result};
+use crate::lanes::Path;
 use crate::linear::{Dims, Discretize};
-use crate::monte_carlo::{monte_carlo, BatchControl};
+use crate::monte_carlo::{monte_carlo_on, BatchControl};
 use crate::plant::{
     full_state_from_slice, Arm2, FlexibleJointArm, HydraulicArm, Linearization, Pendulums, Plant,
     State,
@@ -322,9 +323,10 @@ macro_rules! plants {
                 match self { $(AnyController::$variant(c) => simulate_cancellable(c, scenario, seed, record, cancel),)* }
             }
 
-            /// Every seed in parallel; row `k` equals `simulate` with `seeds[k]`.
-            pub fn monte_carlo(&self, scenario: &Scenario, seeds: &[u64], n_threads: Option<usize>, record: bool, control: &BatchControl) -> Result<Vec<RunResult>> {
-                match self { $(AnyController::$variant(c) => monte_carlo(c, scenario, seeds, n_threads, record, control),)* }
+            /// Every seed in parallel, with the seeds in the lanes of `lanes` where the lane loop
+            /// covers the batch (`monte_carlo_on`); row `k` equals `simulate` with `seeds[k]`.
+            pub fn monte_carlo(&self, scenario: &Scenario, seeds: &[u64], n_threads: Option<usize>, record: bool, control: &BatchControl, lanes: Option<Path>) -> Result<Vec<RunResult>> {
+                match self { $(AnyController::$variant(c) => monte_carlo_on(c, scenario, seeds, n_threads, record, control, lanes),)* }
             }
         }
     };

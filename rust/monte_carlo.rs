@@ -5,6 +5,7 @@
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::OnceLock;
 
 use std::any::Any;
 
@@ -23,11 +24,14 @@ use crate::simulate::{
 /// millions of threads would only exhaust it.
 pub const MAX_THREADS: usize = 1024;
 
-/// Shared flags between a batch and whoever watches it: seeds done, and a stop request.
+/// Shared flags between a batch and whoever watches it: seeds done, a stop request, and the
+/// path the batch took (set once it is chosen: `Some(path)` for seeds in lanes, `None` for one
+/// seed at a time).
 #[derive(Debug, Default)]
 pub struct BatchControl {
     pub done: AtomicUsize,
     pub cancel: AtomicBool,
+    pub path: OnceLock<Option<Path>>,
 }
 
 /// Runs every seed on `n_threads` threads (`None`: one per core); with `record`, each row keeps
@@ -97,6 +101,7 @@ where
             if let Some(lane_models) =
                 lane_models(c, scenario, m.as_deref().map(Vec::as_slice), record)
             {
+                let _ = control.path.set(Some(path));
                 let rows = in_lanes(c, scenario, p, lane_models, seeds, path, &pool, control)?;
                 // A seed whose controller refused a step in its lane: its row from the scalar
                 // loop, which reports the refusal (it has the error's message).
@@ -120,6 +125,7 @@ where
             }
         }
     }
+    let _ = control.path.set(None);
     let one = |&seed: &u64| -> Result<RunResult> {
         if control.cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -295,18 +301,14 @@ mod tests {
                     .filter(|r| r.contains("success: false"))
                     .count();
                 for &path in &paths {
-                    let rows = monte_carlo_on(
-                        &c,
-                        &sc,
-                        &seeds,
-                        Some(2),
-                        false,
-                        &BatchControl::default(),
-                        path,
-                    )
-                    .unwrap();
+                    let control = BatchControl::default();
+                    let rows =
+                        monte_carlo_on(&c, &sc, &seeds, Some(2), false, &control, path).unwrap();
                     let got: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
                     assert_eq!(got, expected, "{:?} on {path:?}", config.law.method());
+                    // The path taken is reported: lanes when every thread gets a full group.
+                    let taken = path.filter(|p| seeds.len() >= p.lanes() * 2);
+                    assert_eq!(control.path.get(), Some(&taken), "{path:?}");
                 }
             }
         }
@@ -314,6 +316,42 @@ mod tests {
             diverged > 5 && diverged < 4 * seeds.len(),
             "{diverged} of the runs with the tight bound diverged"
         );
+    }
+
+    /// A batch the lane loop does not cover (`model = "measured"`) runs one seed at a time
+    /// and says so, whatever path is asked for.
+    #[test]
+    fn an_uncovered_batch_reports_one_seed_at_a_time() {
+        let mut config = ControllerConfig::stable(Method::Ditsmpc);
+        config.shared.model = crate::config::ModelMode::Measured;
+        let c = Controller::new(Arm2::default(), config).unwrap();
+        let seeds: Vec<u64> = (0..16).collect();
+        let control = BatchControl::default();
+        monte_carlo_on(
+            &c,
+            &scenario(),
+            &seeds,
+            Some(1),
+            false,
+            &control,
+            Some(Path::Sse2),
+        )
+        .unwrap();
+        assert_eq!(control.path.get(), Some(&None));
+        let control = BatchControl::default();
+        let c =
+            Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
+        monte_carlo_on(
+            &c,
+            &scenario(),
+            &seeds,
+            Some(1),
+            false,
+            &control,
+            Some(Path::Sse2),
+        )
+        .unwrap();
+        assert_eq!(control.path.get(), Some(&Some(Path::Sse2)));
     }
 
     #[test]

@@ -116,3 +116,55 @@ def test_trajectories_on_request_equal_simulate():
         np.testing.assert_array_equal(r.tau, s.tau)
         np.testing.assert_array_equal(r.q, s.q)
         assert (r.iafv, r.success, r.message, r.seed) == (s.iafv, s.success, s.message, s.seed)
+
+
+# Seeds in SIMD lanes (issue 18, docs/SIMD.md): every path gives the same rows, and says so.
+
+
+
+def _runs(path):
+    try:
+        ditsmpc._core._lane_math("sin", np.zeros(1), path=path)
+        return True
+    except ditsmpc.ParameterError:
+        return False
+
+
+LANE_PATHS = [p for p in ("scalar", "sse2", "avx2", "avx512") if _runs(p)]
+
+
+@pytest.mark.parametrize("method, sigma, bound", [("ditsmc", 30.0, 2.5), ("aditsmc", 100.0, 2.0), ("ditsmpc", 150.0, 2.0)])
+def test_every_lane_path_gives_the_rows_of_one_seed_at_a_time(method, sigma, bound):
+    c = Controller.stable(method)
+    # Noise and a bound such that some seeds diverge inside their lane group (their rows end
+    # alone, the neighbours go on).
+    sc = SC.replace(torque_noise_sigma=sigma, divergence_bound=bound)
+    seeds = list(range(16))
+    off = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes="off")
+    assert off.lanes == "off"
+    assert 0 < off.divergence_rate < 1, off.divergence_rate
+    for path in LANE_PATHS:
+        got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
+        assert got.lanes == path
+        assert_same(got, off)
+        np.testing.assert_array_equal(got.estimate_error, off.estimate_error)
+    auto = monte_carlo(c, sc, seeds, n_threads=1, progress=False)
+    assert auto.lanes == ("avx2" if "avx2" in LANE_PATHS else "off")
+    assert_same(auto, off)
+
+
+def test_an_uncovered_batch_runs_one_seed_at_a_time_and_says_so():
+    c = Controller.stable("ditsmpc", model="measured")
+    res = monte_carlo(c, SC, 16, n_threads=1, progress=False, lanes="sse2" if "sse2" in LANE_PATHS else "scalar")
+    assert res.lanes == "off"
+    # Fewer seeds than one full group per thread: one at a time too.
+    assert monte_carlo(Controller.stable("ditsmpc"), SC, 1, n_threads=1, progress=False, lanes="scalar").lanes == "scalar"
+    if "avx2" in LANE_PATHS:
+        assert monte_carlo(Controller.stable("ditsmpc"), SC, 3, n_threads=1, progress=False, lanes="avx2").lanes == "off"
+        assert monte_carlo(Controller.stable("ditsmpc"), SC, 4, n_threads=1, progress=False, lanes="avx2").lanes == "avx2"
+
+
+@pytest.mark.parametrize("lanes", ["avx9", "best", "", 4, None])
+def test_bad_lanes(lanes):
+    with pytest.raises(ditsmpc.ParameterError, match="lanes"):
+        monte_carlo(Controller.stable("ditsmpc"), SC, 2, progress=False, lanes=lanes)

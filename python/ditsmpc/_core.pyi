@@ -1308,6 +1308,7 @@ def monte_carlo(
     n_threads: Optional[int] = None,
     progress: Optional[Callable[[int], Any]] = None,
     record: bool = False,
+    lanes: str = "auto",
 ) -> Dict[str, Any]: ...
 
 @final

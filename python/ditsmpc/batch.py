@@ -61,6 +61,9 @@ class MonteCarloResult:
         Per seed, the run's message as ``SimulationResult.message`` gives it: why a failed
         seed stopped (``"diverged at step ..."``, ``"controller failed at step ..."``), or
         ``"completed N steps"``; None for a result read from a ``store`` (not stored).
+    lanes : str or None
+        The SIMD path the batch ran on (``"avx2"``, ...; ``"off"``: one seed at a time;
+        comma-separated when chunks differed); None for a result read from a ``store``.
 
     Examples
     --------
@@ -87,6 +90,7 @@ class MonteCarloResult:
     trajectories: Optional[List[Any]] = None
     estimate_error: Optional[np.ndarray] = None
     message: Optional[List[str]] = None
+    lanes: Optional[str] = None
 
     @property
     def divergence_rate(self) -> float:
@@ -163,15 +167,15 @@ def _seed_list(seeds: Seeds) -> List[int]:
     return out
 
 
-def _run_chunk(controller: _core.Controller, scenario_json: str, seeds: List[int], n_threads: Optional[int], record: bool = False) -> Dict[str, Any]:
+def _run_chunk(controller: _core.Controller, scenario_json: str, seeds: List[int], n_threads: Optional[int], record: bool = False, lanes: str = "auto") -> Dict[str, Any]:
     """One chunk of seeds (module level, so executors can pickle it)."""
-    return _core.monte_carlo(controller, scenario_json, seeds, n_threads, None, record)
+    return _core.monte_carlo(controller, scenario_json, seeds, n_threads, None, record, lanes)
 
 
-def _submit(executor: Any, controller: _core.Controller, text: str, seeds: List[int], n_threads: Optional[int], record: bool) -> Any:
+def _submit(executor: Any, controller: _core.Controller, text: str, seeds: List[int], n_threads: Optional[int], record: bool, lanes: str = "auto") -> Any:
     """``executor.submit`` of one chunk, checked to give a future (misuse is a ``ParameterError``)."""
     try:
-        fut = executor.submit(_run_chunk, controller, text, seeds, n_threads, record)
+        fut = executor.submit(_run_chunk, controller, text, seeds, n_threads, record, lanes)
     except (TypeError, AttributeError) as err:
         raise _core.ParameterError(f"executor: submit failed ({type(err).__name__}: {err}); expected a concurrent.futures.Executor instance") from None
     if not (callable(getattr(fut, "result", None)) and callable(getattr(fut, "cancel", None))):
@@ -192,6 +196,9 @@ def _merge(parts: Iterable[Mapping[str, Any]]) -> Dict[str, np.ndarray]:
         merged["estimate_error"] = np.concatenate([np.asarray(p["estimate_error"], dtype=np.float64) for p in parts])
     if all("message" in p for p in parts):
         merged["message"] = [str(m) for p in parts for m in p["message"]]
+    if all("lanes" in p for p in parts):
+        # Chunks decide on their own (a short chunk may run one seed at a time).
+        merged["lanes"] = ",".join(sorted({str(p["lanes"]) for p in parts}))
     return merged
 
 
@@ -205,6 +212,7 @@ def monte_carlo(
     chunk_size: Optional[int] = None,
     trajectories: bool = False,
     store: Any = None,
+    lanes: str = "auto",
 ) -> MonteCarloResult:
     """Runs ``controller`` on ``scenario`` for every seed, on all cores with the GIL released.
 
@@ -239,6 +247,11 @@ def monte_carlo(
     store : str or os.PathLike, optional
         A folder: results are written there chunk by chunk, and a second call computes only
         what is missing (docs/STORE.md).
+    lanes : str, default "auto"
+        Several seeds per core in SIMD lanes where the batch allows it (docs/SIMD.md): ``"auto"``
+        (AVX2 where the CPU has it), ``"off"`` (one seed at a time), or a path this CPU runs
+        (``"scalar"``, ``"sse2"``, ``"avx2"``, ``"avx512"``). Rows are the same bits on every
+        path; ``MonteCarloResult.lanes`` says which ran.
 
     Returns
     -------
@@ -269,6 +282,8 @@ def monte_carlo(
     if chunk_size is not None:
         chunk_size = check.integer("chunk_size", chunk_size, 1)
     trajectories = check.boolean("trajectories", trajectories)
+    if not isinstance(lanes, str):
+        raise _core.ParameterError(f"lanes: expected a string (\"auto\", \"off\" or a path's name), got {type(lanes).__name__}")
     seed_list = _seed_list(seeds)
     text = scenario.to_json()
     # The whole batch's work, before it is split into chunks or stored (the core's rule and bound).
@@ -276,7 +291,7 @@ def monte_carlo(
     if store is not None:
         from ditsmpc import store as _store
 
-        return _store.monte_carlo(store, controller, scenario, seed_list, n_threads, executor, progress, chunk_size, trajectories)
+        return _store.monte_carlo(store, controller, scenario, seed_list, n_threads, executor, progress, chunk_size, trajectories, lanes)
     if trajectories and len(seed_list) * scenario.n_steps > MAX_RECORDED_STEPS:
         raise _core.ParameterError(
             f"trajectories: seeds x steps = {len(seed_list) * scenario.n_steps} exceeds {MAX_RECORDED_STEPS} "
@@ -293,7 +308,7 @@ def monte_carlo(
                 bar.update(done - last[0])
                 last[0] = done
 
-            raw = _core.monte_carlo(controller, text, seed_list, n_threads, report if bar is not None else None, trajectories)
+            raw = _core.monte_carlo(controller, text, seed_list, n_threads, report if bar is not None else None, trajectories, lanes)
             if bar is not None:
                 report(len(seed_list))
             merged = _merge([raw])
@@ -303,7 +318,7 @@ def monte_carlo(
             futures: List[Any] = []
             try:
                 for c in chunks:
-                    futures.append(_submit(executor, controller, text, c, n_threads, trajectories))
+                    futures.append(_submit(executor, controller, text, c, n_threads, trajectories, lanes))
                 parts = []
                 for fut, c in zip(futures, chunks):
                     parts.append(fut.result())

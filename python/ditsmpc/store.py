@@ -377,6 +377,7 @@ def monte_carlo(
     progress: Any,
     chunk_size: Optional[int],
     trajectories: bool,
+    lanes: str = "auto",
 ) -> _batch.MonteCarloResult:
     """``batch.monte_carlo`` with ``store=``: computes the chunks the store lacks, writes each as
     it completes and returns the whole study, read from the store and the new chunks."""
@@ -408,7 +409,7 @@ def monte_carlo(
         for stale in [*path.glob(".tmp-*"), *(path / "chunks").glob(".tmp-*")]:
             stale.unlink()  # a write that was killed; we hold the lock, so nobody else is writing
         chunks = _scan(path, manifest, seed_arr, quarantine=True)
-        _compute(path, manifest, chunks, controller, text, seeds, size, n_threads, executor, progress)
+        _compute(path, manifest, chunks, controller, text, seeds, size, n_threads, executor, progress, lanes)
     return _result(manifest, chunks)
 
 
@@ -430,6 +431,7 @@ def _compute(
     n_threads: Optional[int],
     executor: Any,
     progress: Any,
+    lanes: str = "auto",
 ) -> None:
     missing = [i for i in range(int(manifest["n_chunks"])) if i not in chunks]
     resumed = len(seeds) - sum(len(seeds[i * size : (i + 1) * size]) for i in missing)
@@ -455,13 +457,13 @@ def _compute(
                     last[0] = n
 
                 part = seeds[i * size : (i + 1) * size]
-                raw = _core.monte_carlo(controller, text, part, n_threads, report if bar is not None else None, False)
+                raw = _core.monte_carlo(controller, text, part, n_threads, report if bar is not None else None, False, lanes)
                 chunks[i] = _write_chunk(path, manifest, i, raw)
                 if bar is not None:
                     report(len(part))
         else:
             for i in missing:
-                futures[_batch._submit(executor, controller, text, seeds[i * size : (i + 1) * size], n_threads, False)] = i
+                futures[_batch._submit(executor, controller, text, seeds[i * size : (i + 1) * size], n_threads, False, lanes)] = i
             for fut in concurrent.futures.as_completed(futures):
                 i = futures.pop(fut)
                 chunks[i] = _write_chunk(path, manifest, i, fut.result())

@@ -10,8 +10,10 @@ use std::time::Duration;
 use super::controller::PyController;
 use super::convert::{to_array1, IntoPyResult};
 use super::simulate::run_dict;
+use crate::error::Error;
+use crate::lanes::Path;
 use crate::metrics::METRICS;
-use crate::monte_carlo::BatchControl;
+use crate::monte_carlo::{default_lanes, BatchControl};
 use crate::scenario::Scenario;
 
 /// How often the calling thread checks for Ctrl-C while the work runs.
@@ -75,11 +77,41 @@ pub fn interruptible<'py, T: Send>(
     })
 }
 
+/// The lane path a batch may take, by name: `"auto"` (`monte_carlo::default_lanes`), `"off"`
+/// (one seed at a time), or a path (`lanes::Path::name`) this CPU can run.
+fn lane_path(lanes: &str) -> PyResult<Option<Path>> {
+    match lanes {
+        "auto" => Ok(default_lanes()),
+        "off" => Ok(None),
+        name => match Path::from_name(name).filter(|p| name != "best" && p.available()) {
+            Some(p) => Ok(Some(p)),
+            None => {
+                let here: Vec<String> = Path::ALL
+                    .into_iter()
+                    .filter(|p| p.available())
+                    .map(|p| format!("\"{}\"", p.name()))
+                    .collect();
+                Err(Error::parameter(
+                    "lanes",
+                    format!(
+                        "expected \"auto\", \"off\" or a path this CPU runs ({}), got {name:?}",
+                        here.join(", ")
+                    ),
+                ))
+                .py()
+            }
+        },
+    }
+}
+
 /// Per-seed metrics of `controller` on `scenario` (JSON) for every seed, in order.
 /// `progress`, if given, is called with the number of seeds done (from the calling thread).
-/// With `record`, `trajectories` holds one dict of time series per seed.
+/// With `record`, `trajectories` holds one dict of time series per seed. `lanes` picks the
+/// lane path (`lane_path`); `"lanes"` in the result is the one taken (`"off"`: one seed at a
+/// time).
 #[pyfunction]
-#[pyo3(signature = (controller, scenario, seeds, n_threads=None, progress=None, record=false))]
+#[pyo3(signature = (controller, scenario, seeds, n_threads=None, progress=None, record=false, lanes="auto"))]
+#[allow(clippy::too_many_arguments)]
 pub fn monte_carlo<'py>(
     py: Python<'py>,
     controller: &Bound<'py, PyController>,
@@ -88,7 +120,9 @@ pub fn monte_carlo<'py>(
     n_threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
     record: bool,
+    lanes: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let path = lane_path(lanes)?;
     let sc = Scenario::from_json(scenario).py()?;
     // A copy taken under a short borrow, so other threads may step the controller meanwhile.
     let ctrl = controller.borrow().inner.clone();
@@ -98,7 +132,7 @@ pub fn monte_carlo<'py>(
     let rows = interruptible(
         py,
         &control.cancel,
-        || ctrl.monte_carlo(&sc, &seeds, n_threads, record, &control),
+        || ctrl.monte_carlo(&sc, &seeds, n_threads, record, &control, path),
         || {
             let done = control.done.load(Ordering::Relaxed);
             if done == reported {
@@ -112,6 +146,8 @@ pub fn monte_carlo<'py>(
         },
     )?;
     let out = PyDict::new(py);
+    let taken = control.path.get().copied().flatten();
+    out.set_item("lanes", taken.map_or("off", Path::name))?;
     out.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<u64>>())?;
     let values: Vec<_> = rows.iter().map(|r| r.metrics.values()).collect();
     for (i, (name, _)) in METRICS.iter().enumerate() {
