@@ -322,36 +322,19 @@ mod tests {
     /// and says so, whatever path is asked for.
     #[test]
     fn an_uncovered_batch_reports_one_seed_at_a_time() {
-        let mut config = ControllerConfig::stable(Method::Ditsmpc);
-        config.shared.model = crate::config::ModelMode::Measured;
-        let c = Controller::new(Arm2::default(), config).unwrap();
-        let seeds: Vec<u64> = (0..16).collect();
-        let control = BatchControl::default();
-        monte_carlo_on(
-            &c,
-            &scenario(),
-            &seeds,
-            Some(1),
-            false,
-            &control,
-            Some(Path::Sse2),
-        )
-        .unwrap();
-        assert_eq!(control.path.get(), Some(&None));
-        let control = BatchControl::default();
-        let c =
-            Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
-        monte_carlo_on(
-            &c,
-            &scenario(),
-            &seeds,
-            Some(1),
-            false,
-            &control,
-            Some(Path::Sse2),
-        )
-        .unwrap();
-        assert_eq!(control.path.get(), Some(&Some(Path::Sse2)));
+        let taken = |model| {
+            let mut config = ControllerConfig::stable(Method::Ditsmpc);
+            config.shared.model = model;
+            let c = Controller::new(Arm2::default(), config).unwrap();
+            let seeds: Vec<u64> = (0..16).collect();
+            let control = BatchControl::default();
+            let lanes = Some(Path::Sse2);
+            monte_carlo_on(&c, &scenario(), &seeds, Some(1), false, &control, lanes).unwrap();
+            control.path.get().copied()
+        };
+        use crate::config::ModelMode;
+        assert_eq!(taken(ModelMode::Measured), Some(None));
+        assert_eq!(taken(ModelMode::Reference), Some(Some(Path::Sse2)));
     }
 
     #[test]
