@@ -1,14 +1,14 @@
-//! Feasibility probe for issue 18 (docs/SIMD.md): one RK4 step (`Ts` = 0.01 s, one substep) of
-//! the paper's 2-DOF arm for four (AVX2) or eight (AVX-512) seeds at once, against the
-//! library's scalar `Plant::step` (glibc `sin`/`cos`). Prints nanoseconds per seed-step and the
-//! ratios; no result of the library depends on it.
+//! Probe for issue 18 (docs/SIMD.md): one RK4 step (`Ts` = 0.01 s, one substep) of the paper's
+//! 2-DOF arm for one, two (SSE2), four (AVX2) or eight (AVX-512) seeds at once, against the
+//! library's scalar `Plant::step`. Prints nanoseconds per seed-step and the ratios.
 //!
 //! The step is the library's `rk4_lanes` (rust/plant/lane_rk4.rs) of `Arm2`'s
-//! `acceleration_lanes`, whose `f64` instance with `Libm` is the library's scalar
-//! `Plant::step` bit for bit (tested there). Three sources of the sines and cosines: libm
-//! lane by lane, the lane kernel with `cos(q1 + q2)` from a third call, and the kernel with the
-//! angle sum. Each is checked against the library's arm on 500 steps (libm bit for bit on every
-//! path).
+//! `acceleration_lanes`. Three sources of the sines and cosines: libm lane by lane (its scalar
+//! row is the glibc step the library ran until session 13), the lane kernel with `cos(q1 + q2)`
+//! from a third call, and the kernel with the angle sum (`Kernel`, the library's own source since
+//! session 13, `lanes::PlantTrig`: its scalar row evaluates the two angles in one SSE2 register).
+//! Each is checked against the library's arm on 500 steps (the library's source bit for bit on
+//! every path, the others within 1e-12).
 //!
 //! Usage: cargo run --release --example lane_rk4 [steps]
 
@@ -18,7 +18,7 @@ use std::time::Instant;
 use std::marker::PhantomData;
 
 use ditsmpc::lanes::{run_on, Lane, LaneTask, Path};
-use ditsmpc::lanes::{Kernel, Libm, TrigSource};
+use ditsmpc::lanes::{Kernel, Libm, PlantTrig, TrigSource};
 use ditsmpc::plant::{rk4_lanes, LaneState, Plant};
 use ditsmpc::Arm2;
 use nalgebra::{SMatrix, Vector2};
@@ -114,10 +114,10 @@ fn run<T: TrigSource>(per_lane: usize) -> Run<T> {
 }
 
 /// The lane arm against the library's: one seed, 500 steps, on every path, every source. With
-/// `Libm` every path is the library's own step and must equal it bit for bit.
+/// `PlantTrig` every path is the library's own step and must equal it bit for bit.
 fn check() {
-    check_source::<Libm>("libm", true);
-    check_source::<Kernel>("kernel", false);
+    check_source::<PlantTrig>("the library's source", true);
+    check_source::<Libm>("libm", false);
     check_source::<KernelThreeCalls>("kernel, three calls", false);
 }
 
@@ -175,8 +175,11 @@ fn main() {
     );
     for n in 1..=3 {
         let lib = library(steps, 0, 4).0 / steps as f64 * 1e9;
-        println!("pass {n}: library Plant::step {lib:.1} ns per seed-step");
-        println!("  libm per lane{}", pass::<Libm>(steps, lib));
+        println!("pass {n}: library Plant::step (the kernel) {lib:.1} ns per seed-step");
+        println!(
+            "  libm per lane (scalar: glibc){}",
+            pass::<Libm>(steps, lib)
+        );
         println!(
             "  kernel, three calls{}",
             pass::<KernelThreeCalls>(steps, lib)

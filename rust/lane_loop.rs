@@ -18,6 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::control::Controller;
+use crate::error::{Error, Result};
 use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
 use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator};
@@ -76,14 +77,26 @@ pub(crate) struct LaneTrack {
 }
 
 impl LaneTrack {
-    pub(crate) fn new(scenario: &Scenario) -> Self {
+    /// The track of `scenario`; `Error::Cancelled` once `cancel` is set (checked every 4096
+    /// steps: a track of the longest scenario takes seconds).
+    pub(crate) fn new(scenario: &Scenario, cancel: &AtomicBool) -> Result<Self> {
         let n = scenario.n_steps();
-        Self {
-            reference: (0..=n).map(|k| scenario.reference_at::<2>(k)).collect(),
-            disturbance: (0..n)
-                .map(|k| scenario.deterministic_disturbance::<2>(k))
-                .collect(),
+        let mut track = Self {
+            reference: Vec::with_capacity(n + 1),
+            disturbance: Vec::with_capacity(n),
+        };
+        for k in 0..=n {
+            if k % 4096 == 0 && cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            track.reference.push(scenario.reference_at::<2>(k));
+            if k < n {
+                track
+                    .disturbance
+                    .push(scenario.deterministic_disturbance::<2>(k));
+            }
         }
+        Ok(track)
     }
 }
 

@@ -62,12 +62,12 @@ where
 }
 
 /// The lane path `monte_carlo` takes where the lane loop covers a batch: AVX2 when the CPU has
-/// it, else one seed at a time. Not AVX-512: with libm's sines and cosines called lane by lane
-/// (the bits of the scalar runs), its eight lanes were slower than AVX2's four on the
-/// development machine (BENCHMARKS.md, "Seeds in lanes (issue 18), session 12"); `monte_carlo_on`
-/// runs any path.
+/// it, else SSE2 (every x86-64 CPU), else one seed at a time. Not AVX-512: with libm's `pow`
+/// called lane by lane (the bits of the scalar runs), its eight lanes are no faster than AVX2's
+/// four on the development machine (BENCHMARKS.md, "Seeds in lanes (issue 18), session 13");
+/// `monte_carlo_on` runs any path.
 pub fn default_lanes() -> Option<Path> {
-    Path::Avx2.available().then_some(Path::Avx2)
+    [Path::Avx2, Path::Sse2].into_iter().find(|p| p.available())
 }
 
 /// [`monte_carlo`] with the seeds in the lanes of `lanes` where the lane loop covers the batch
@@ -92,7 +92,10 @@ where
     let (plant, models) = prepare_cancellable(controller, scenario, Some(&pool), &control.cancel)?;
     // Lanes only when every thread gets a full group: with fewer seeds, groups of 4 on fewer
     // threads are slower than one seed per thread.
-    let lanes = lanes.filter(|p| seeds.len() >= p.lanes() * pool.current_num_threads());
+    // A path the CPU cannot run is its scalar twin (the same bits), and is reported as such.
+    let lanes = lanes
+        .map(|p| if p.available() { p } else { Path::Scalar })
+        .filter(|p| seeds.len() >= p.lanes() * pool.current_num_threads());
     if let Some(path) = lanes {
         let arm = (controller as &dyn Any).downcast_ref::<Controller<Arm2, 2, 2>>();
         let arm_plant = (&plant as &dyn Any).downcast_ref::<Arm2>();
@@ -158,7 +161,7 @@ fn in_lanes(
     control: &BatchControl,
 ) -> Result<Vec<Option<RunResult>>> {
     let width = if path.available() { path.lanes() } else { 1 };
-    let track = LaneTrack::new(scenario);
+    let track = LaneTrack::new(scenario, &control.cancel)?;
     let group = |chunk: &[u64]| -> Result<Vec<Option<RunResult>>> {
         if control.cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -307,7 +310,9 @@ mod tests {
                     let got: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
                     assert_eq!(got, expected, "{:?} on {path:?}", config.law.method());
                     // The path taken is reported: lanes when every thread gets a full group.
-                    let taken = path.filter(|p| seeds.len() >= p.lanes() * 2);
+                    let taken = path
+                        .map(|p| if p.available() { p } else { Path::Scalar })
+                        .filter(|p| seeds.len() >= p.lanes() * 2);
                     assert_eq!(control.path.get(), Some(&taken), "{path:?}");
                 }
             }
@@ -334,7 +339,13 @@ mod tests {
         };
         use crate::config::ModelMode;
         assert_eq!(taken(ModelMode::Measured), Some(None));
-        assert_eq!(taken(ModelMode::Reference), Some(Some(Path::Sse2)));
+        // (A CPU without SSE2, not x86-64, runs and reports the scalar twin.)
+        let sse2 = Some(if Path::Sse2.available() {
+            Path::Sse2
+        } else {
+            Path::Scalar
+        });
+        assert_eq!(taken(ModelMode::Reference), Some(sse2));
     }
 
     #[test]

@@ -147,9 +147,10 @@ def test_every_lane_path_gives_the_rows_of_one_seed_at_a_time(method, sigma, bou
         got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
         assert got.lanes == path
         assert_same(got, off)
-        np.testing.assert_array_equal(got.estimate_error, off.estimate_error)
+        for f in (*FIELDS, "estimate_error"):  # bit for bit, NaN included
+            assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
     auto = monte_carlo(c, sc, seeds, n_threads=1, progress=False)
-    assert auto.lanes == ("avx2" if "avx2" in LANE_PATHS else "off")
+    assert auto.lanes == next((p for p in ("avx2", "sse2") if p in LANE_PATHS), "off")
     assert_same(auto, off)
 
 
@@ -157,7 +158,8 @@ def test_an_uncovered_batch_runs_one_seed_at_a_time_and_says_so():
     c = Controller.stable("ditsmpc", model="measured")
     res = monte_carlo(c, SC, 16, n_threads=1, progress=False, lanes="sse2" if "sse2" in LANE_PATHS else "scalar")
     assert res.lanes == "off"
-    # Fewer seeds than one full group per thread: one at a time too.
+    # One lane takes any number of seeds; fewer seeds than a full group per thread run one at
+    # a time.
     assert monte_carlo(Controller.stable("ditsmpc"), SC, 1, n_threads=1, progress=False, lanes="scalar").lanes == "scalar"
     if "avx2" in LANE_PATHS:
         assert monte_carlo(Controller.stable("ditsmpc"), SC, 3, n_threads=1, progress=False, lanes="avx2").lanes == "off"
@@ -168,3 +170,23 @@ def test_an_uncovered_batch_runs_one_seed_at_a_time_and_says_so():
 def test_bad_lanes(lanes):
     with pytest.raises(ditsmpc.ParameterError, match="lanes"):
         monte_carlo(Controller.stable("ditsmpc"), SC, 2, progress=False, lanes=lanes)
+
+
+def test_lanes_with_an_executor_and_a_store(tmp_path):
+    c = Controller.stable("ditsmpc")
+    local = monte_carlo(c, SC, 12, n_threads=1, progress=False, lanes="off")
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as ex:
+        # Chunks of 5, 5 and 2 seeds on one thread each: each decides its own path.
+        remote = monte_carlo(c, SC, 12, n_threads=1, executor=ex, chunk_size=5, progress=False, lanes="scalar")
+    assert_same(local, remote)
+    assert remote.lanes == "scalar"
+    stored = monte_carlo(c, SC, 12, n_threads=1, store=tmp_path / "s", chunk_size=5, progress=False, lanes="scalar")
+    for f in ("seed", *FIELDS, "success", "failed_step", "steps"):  # a store keeps no messages
+        np.testing.assert_array_equal(getattr(stored, f), getattr(local, f), err_msg=f)
+    assert stored.lanes is None
+    # A bad value is refused before anything is stored or submitted.
+    with pytest.raises(ditsmpc.ParameterError, match="lanes"):
+        monte_carlo(c, SC, 12, store=tmp_path / "s", progress=False, lanes="avx9")
+    with pytest.raises(ditsmpc.ParameterError, match="lanes"):
+        monte_carlo(c, SC, 12, store=tmp_path / "t", progress=False, lanes="avx9")
+    assert not (tmp_path / "t").exists()

@@ -1310,6 +1310,7 @@ def monte_carlo(
     record: bool = False,
     lanes: str = "auto",
 ) -> Dict[str, Any]: ...
+def _lane_path(lanes: str) -> str: ...
 
 @final
 class SerialArm(Plant):

@@ -249,7 +249,7 @@ def monte_carlo(
         what is missing (docs/STORE.md).
     lanes : str, default "auto"
         Several seeds per core in SIMD lanes where the batch allows it (docs/SIMD.md): ``"auto"``
-        (AVX2 where the CPU has it), ``"off"`` (one seed at a time), or a path this CPU runs
+        (AVX2 where the CPU has it, else SSE2 on x86-64), ``"off"`` (one seed at a time), or a path this CPU runs
         (``"scalar"``, ``"sse2"``, ``"avx2"``, ``"avx512"``). Rows are the same bits on every
         path; ``MonteCarloResult.lanes`` says which ran.
 
@@ -284,6 +284,7 @@ def monte_carlo(
     trajectories = check.boolean("trajectories", trajectories)
     if not isinstance(lanes, str):
         raise _core.ParameterError(f"lanes: expected a string (\"auto\", \"off\" or a path's name), got {type(lanes).__name__}")
+    _core._lane_path(lanes)  # refused here, before a batch is split, submitted or stored
     seed_list = _seed_list(seeds)
     text = scenario.to_json()
     # The whole batch's work, before it is split into chunks or stored (the core's rule and bound).

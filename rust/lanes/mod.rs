@@ -1,6 +1,6 @@
 //! Lanes: an `f64`-like type of `LANES` lanes, so that one kernel written once over [`Lane`]
-//! runs on one value (`f64`, the scalar twin) or on four or eight at a time (`F64x4`, AVX2;
-//! `F64x8`, AVX-512F), with the
+//! runs on one value (`f64`, the scalar twin) or on two, four or eight at a time (`F64x2`, SSE2;
+//! `F64x4`, AVX2; `F64x8`, AVX-512F), with the
 //! SAME BITS in every lane. This is the foundation of issue 18 (seeds of a Monte Carlo batch
 //! in SIMD lanes): row `k` of a lane batch can equal the scalar run of seed `k` only if every
 //! operation on a lane rounds exactly as the scalar one does.
@@ -38,9 +38,9 @@
 //! # Picking the path
 //!
 //! [`Path::best`] is the widest path the CPU offers (AVX-512F, else AVX2, after
-//! `is_x86_feature_detected!`; otherwise the scalar twin; non-x86 targets always take the
-//! scalar twin). The vector types are only created inside `#[target_feature]` functions
-//! reached after that check (`dispatch.rs`); the wheel stays portable.
+//! `is_x86_feature_detected!`; otherwise SSE2, which every x86-64 CPU has; non-x86 targets
+//! take the scalar twin). The AVX types are only created inside `#[target_feature]` functions
+//! reached after that check (`dispatch.rs`); `F64x2` needs none. The wheel stays portable.
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
@@ -256,7 +256,7 @@ impl Path {
         }
     }
 
-    /// The path's name (`"scalar"`, `"avx2"`, `"avx512"`).
+    /// The path's name (`"scalar"`, `"sse2"`, `"avx2"`, `"avx512"`).
     pub fn name(self) -> &'static str {
         match self {
             Path::Scalar => "scalar",
@@ -363,7 +363,7 @@ mod tests {
     }
 
     /// The number of results per lane of [`Ops`].
-    const OPS: usize = 24;
+    const OPS: usize = 26;
     /// Its first results that are arithmetic (the rest are bit operations and masks).
     const ARITHMETIC: usize = 13;
 
@@ -403,6 +403,9 @@ mod tests {
                     x.bits_xor(y),
                     x.bits_shr(k),
                     x.bits_shl(k),
+                    // Selects by masks of other origins (SSE2 blends by every bit of the mask).
+                    L::select(x.bit_set(k), x, y),
+                    L::select(!m & x.is_finite(), x, z),
                 ]
                 .map(|v| v.to_array());
                 let masks = [
@@ -506,10 +509,15 @@ mod tests {
                 (x.to_bits() >> k, x.to_bits() << k),
                 "shifts"
             );
-            assert_eq!(r[20] == 1, x < y, "lt {x:e} {y:e}");
-            assert_eq!(r[21] == 1, x <= y, "le {x:e} {y:e}");
+            let pick = if x.to_bits() >> k & 1 == 1 { x } else { y };
+            assert_eq!(r[20], pick.to_bits(), "select by bit_set {x:e} {y:e}");
+            let lt = x < y;
+            let pick = if !lt && x.is_finite() { x } else { z };
+            assert_eq!(r[21], pick.to_bits(), "select by !lt & finite {x:e} {z:e}");
+            assert_eq!(r[22] == 1, x < y, "lt {x:e} {y:e}");
+            assert_eq!(r[23] == 1, x <= y, "le {x:e} {y:e}");
             assert_eq!(
-                r[23] == 1,
+                r[25] == 1,
                 (x.to_bits() >> k & 1 == 1) ^ x.is_nan() ^ !x.is_finite(),
                 "bit_set, is_nan, is_finite {x:e}"
             );

@@ -2,8 +2,8 @@
 //! written once over [`Lane`] is generic over a source: with [`Libm`] its `f64` instance is the
 //! library's scalar code as it was (the same libm calls, the same bits), with [`Kernel`] every
 //! path computes the bits of the kernel's scalar twin (`trig::sin_cos`, `pow::pow_positive`).
-//! The plant and the controller take separate sources: the budget in docs/SIMD.md keeps the
-//! controller's `pow` on libm while the plant may move to the kernel.
+//! The plant and the controller take separate sources ([`PlantTrig`], the kernel since session
+//! 13; [`SurfacePow`], libm: the kernel's `pow` slowed the controller's step, docs/SIMD.md).
 
 use super::pow::pow_positive;
 use super::trig::sin_cos;
@@ -91,6 +91,7 @@ impl PowSource for Libm {
 pub struct Kernel;
 
 /// The lane `0` of a one-lane `L` (an `f64`).
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn only<L: Lane>(v: L) -> f64 {
     v.to_array().as_ref()[0]

@@ -104,6 +104,14 @@ fn lane_path(lanes: &str) -> PyResult<Option<Path>> {
     }
 }
 
+/// The path a `lanes` argument asks for (`"off"`: none), or a `ParameterError` naming `lanes`:
+/// Python checks the argument with it before a batch is split or stored.
+#[pyfunction]
+#[pyo3(name = "_lane_path")]
+pub fn lanes_taken_for(lanes: &str) -> PyResult<&'static str> {
+    Ok(lane_path(lanes)?.map_or("off", Path::name))
+}
+
 /// Per-seed metrics of `controller` on `scenario` (JSON) for every seed, in order.
 /// `progress`, if given, is called with the number of seeds done (from the calling thread).
 /// With `record`, `trajectories` holds one dict of time series per seed. `lanes` picks the
