@@ -21,6 +21,7 @@ __all__ = [
     "_check_string",
     "_constrained_qp",
     "_lane_math",
+    "_lane_path",
     "_plant_from_json",
     "Arm2",
     "Controller",
