@@ -20,7 +20,13 @@ fn main() -> ditsmpc::Result<()> {
     let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
     // An optional path name (`scalar`, `sse2`, `avx2`, `avx512`, `none`): run only that one,
     // one round, one law (DITSMPC), for a profiler.
-    let only: Option<Option<Path>> = args.next().map(|a| Path::from_name(&a));
+    let only: Option<Option<Path>> = match args.next() {
+        None => None,
+        Some(a) if a == "none" => Some(None),
+        Some(a) => Some(Some(Path::from_name(&a).ok_or_else(|| {
+            ditsmpc::Error::parameter("path", format!("unknown path {a:?}"))
+        })?)),
+    };
     let sc = Scenario::with_reference(
         &Reference::sin_cos(),
         &format!(r#""duration": {duration}, "torque_noise_sigma": 0.025, "settling_time": 5.0"#),

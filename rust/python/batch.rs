@@ -83,7 +83,11 @@ fn lane_path(lanes: &str) -> PyResult<Option<Path>> {
     match lanes {
         "auto" => Ok(default_lanes()),
         "off" => Ok(None),
-        name => match Path::from_name(name).filter(|p| name != "best" && p.available()) {
+        // Not "best": `Path::from_name` takes it, but a batch names its path or says "auto".
+        name => match Path::ALL
+            .into_iter()
+            .find(|p| p.name() == name && p.available())
+        {
             Some(p) => Ok(Some(p)),
             None => {
                 let here: Vec<String> = Path::ALL
