@@ -1,4 +1,6 @@
-"""Fit the minimax polynomials of the lane kernels (rust/lanes/trig.rs, rust/lanes/pow.rs).
+"""Fit the minimax polynomials of the lane trig kernel (rust/lanes/trig.rs). The lane `pow`
+(rust/lanes/pow.rs) needs none since session 15: its tables come from scripts/pow_tables.py
+and its short tails are Taylor's.
 
     python scripts/fit_lane_polynomials.py    (needs mpmath; prints the Rust constants)
 
@@ -7,26 +9,15 @@ Trig, on `z = r^2`, `r` in `[0, pi/4]` (the reduced argument, plus a margin for 
 - `sin r = r + r z S(z)`, `S` of degree 5 approximating `(sin r - r) / r^3`;
 - `cos r = 1 - z/2 + z^2 C(z)`, `C` of degree 5 approximating `(cos r - 1 + z/2) / r^4`.
 
-Pow, the logarithm on `u = s^2`, `s = (m - 1)/(m + 1)`, `m` in `[sqrt(1/2), sqrt(2)]`, and the
-exponential on `r` in `[-ln2/2, ln2/2]` (plus margins):
-
-- `ln m = 2s + 2 s^3 T(u)`, `T` approximating `(atanh s - s) / s^3`; its error is absolute in
-  `ln m`, so it is weighted by `2 s^3` (it enters `y ln x` times `y <= 4`);
-- `e^r = 1 + r + r^2 E(r)`, `E` approximating `(e^r - 1 - r) / r^2`, relative to `e^r`.
-
 Each polynomial minimizes the largest weighted error of the tail it produces (`z S(z)` against
 `sin r / r - 1` for the sine, `z^2 C(z)` against `cos r - 1 + z/2` weighted by `1 / cos r` for
-the cosine, and as above for pow), by Remez's exchange at 60 digits. The coefficients are then
+the cosine), by Remez's exchange at 60 digits. The coefficients are then
 rounded to doubles, either all at once or one at a time, lowest first, each rounding followed
 by a refit of the higher ones (so the later coefficients absorb the earlier roundings),
-whichever errs less (for `E` the one-at-a-time refits do not converge: with its lower terms
-fixed, the remaining powers of `r` on an interval about 0 no longer form a Haar system, and
-the exchange has no alternation to find). The degrees were chosen by trying the neighbours
-(`fit(name, degree)`), as the smallest whose rounded tails stay below `2^-56` (`2^-60` for
-`T`, whose error is multiplied by `y`): S 5 (2^-57.9), C 4 gives 2^-53.3 so 5 (2^-63.9),
-T 5 gives 2^-54.6 so 6 (2^-61.8), E 9 gives 2^-53.6 rounded so 10 (2^-60.3). The script
-prints the constants and the largest weighted error of each rounded tail (relative to the
-function; absolute in `ln m` for `T`), measured at 60 digits on a grid of 20,000 points: the
+whichever errs less. The degrees were chosen by trying the neighbours (`fit(name, degree)`),
+as the smallest whose rounded tails stay below `2^-56`: S 5 (2^-57.9), C 4 gives 2^-53.3 so 5
+(2^-63.9). The script prints the constants and the largest relative error of each rounded
+tail, measured at 60 digits on a grid of 20,000 points: the
 approximation part of the kernel's error budget. An exchange that does not converge is an
 error (the one-at-a-time rounding is then abandoned, and said so). The kernel's
 whole error (reduction, roundings) is measured against mpmath by tests/test_lane_math.py.
@@ -43,11 +34,6 @@ mp.mp.dps = 60
 MARGIN = 1 + mp.mpf(2) ** -30
 #: Upper end of `r`: pi/4 and a little (the reduced argument can exceed pi/4 by its rounding).
 Z_MAX = (mp.pi / 4 * MARGIN) ** 2
-#: Upper end of `s^2`: `s` at `m = sqrt(2)` (or `sqrt(1/2)`), with a margin.
-_S_MAX = (mp.sqrt(2) - 1) / (mp.sqrt(2) + 1) * MARGIN
-U_MAX = _S_MAX**2
-#: Half-width of the exponential's reduced argument.
-R_EXP = mp.log(2) / 2 * (1 + mp.mpf(2) ** -30)
 
 
 def _sin_target(z):
@@ -60,17 +46,8 @@ def _cos_target(z):
     return (mp.cos(r) - 1 + z / 2) / (z * z) if z else mp.mpf(1) / 24
 
 
-def _log_target(u):
-    s = mp.sqrt(u)
-    return (mp.atanh(s) - s) / (s * u) if u else mp.mpf(1) / 3
-
-
-def _exp_target(r):
-    return (mp.exp(r) - 1 - r) / (r * r) if r else mp.mpf(1) / 2
-
-
-#: `name: (target, weight, interval, degree)`: the tail's error is `weight * (P - target)`
-#: (relative to the function, or absolute in `ln m` for `T`).
+#: `name: (target, weight, interval, degree)`: the tail's error is `weight * (P - target)`,
+#: relative to the function.
 FUNCTIONS = {
     "S": (
         _sin_target,
@@ -79,8 +56,6 @@ FUNCTIONS = {
         5,
     ),
     "C": (_cos_target, lambda z: z * z / mp.cos(mp.sqrt(z)), (mp.mpf(0), Z_MAX), 5),
-    "T": (_log_target, lambda u: 2 * u * mp.sqrt(u), (mp.mpf(0), U_MAX), 6),
-    "E": (_exp_target, lambda r: r * r / mp.exp(r), (-R_EXP, R_EXP), 10),
 }
 
 
@@ -169,8 +144,7 @@ def fit(name, degree=None):
 def main():
     for name in FUNCTIONS:
         coeffs, err = fit(name)
-        kind = "absolute error in ln m" if name == "T" else "relative error"
-        print(f"// {name}: largest {kind} of the tail {mp.nstr(err, 3)} "
+        print(f"// {name}: largest relative error of the tail {mp.nstr(err, 3)} "
               f"(2^{mp.nstr(mp.log(err, 2), 4)})")
         print(f"const {name}: [f64; {len(coeffs)}] = [")
         for c in coeffs:

@@ -144,3 +144,28 @@ def test_bad_arguments():
         _core._lane_math("sin", np.zeros((2, 2)))
     with pytest.raises(ParameterError, match="x"):
         _core._lane_math("sin", ["a"])
+
+
+def test_pow_tables_are_mpmaths():
+    """rust/lanes/pow_table.rs is what scripts/pow_tables.py computes with mpmath: every table
+    entry and constant of the lane ``pow``, regenerated here at 60 digits and compared as text
+    (the literals are Python's shortest round-trip strings, so equal text is equal doubles)."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("pow_tables", root / "scripts" / "pow_tables.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    tables = module.tables()
+    assert (root / "rust" / "lanes" / "pow_table.rs").read_text() == module.rust(tables)
+    # Independently of the generator: the properties the kernel's exactness rests on.
+    q42 = mpmath.mpf(2) ** -42
+    for i, (inv_c, hi, lo) in enumerate(tables["LOG_TABLE"]):
+        assert mpmath.mpf(hi) / q42 == int(mpmath.mpf(hi) / q42)  # a multiple of 2^-42
+        c = 1 + (mpmath.mpf(i) + 0.5) / 128  # the centre the kernel rebuilds from x's bits
+        assert abs(mpmath.mpf(inv_c) * c - 1) <= mpmath.mpf(2) ** -53
+        assert abs(mpmath.mpf(hi) + mpmath.mpf(lo) - mpmath.log(c)) < mpmath.mpf(2) ** -95
+    hi = mpmath.mpf(tables["LN2_128_HI"])
+    assert (hi * 2**42) == int(hi * 2**42)  # 35 significant bits at 2^-8: k * hi is exact
+    assert abs(hi + tables["LN2_128_LO"] - mpmath.log(2) / 128) < mpmath.mpf(2) ** -96

@@ -24,19 +24,9 @@ pub(crate) fn fast_two_sum<L: Lane>(a: L, b: L) -> (L, L) {
     (s, b - (s - a))
 }
 
-/// `a b = p + e` exactly (Dekker's product with Veltkamp's split, no FMA) for
-/// `|a|, |b| < 2^995`.
-#[inline(always)]
-pub(crate) fn two_prod<L: Lane>(a: L, b: L) -> (L, L) {
-    let p = a * b;
-    let (ah, al) = split(a);
-    let (bh, bl) = split(b);
-    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
-}
-
 /// Veltkamp's split: `v = hi + lo` with `hi` of 26 significant bits.
 #[inline(always)]
-fn split<L: Lane>(v: L) -> (L, L) {
+pub(crate) fn split<L: Lane>(v: L) -> (L, L) {
     let t = L::splat(SPLIT) * v;
     let hi = t - (t - v);
     (hi, v - hi)

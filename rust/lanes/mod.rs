@@ -49,6 +49,8 @@ pub(crate) mod avx512;
 mod dd;
 mod dispatch;
 pub mod pow;
+#[rustfmt::skip] // generated: scripts/pow_tables.py
+mod pow_table;
 mod scalar;
 pub mod source;
 #[cfg(target_arch = "x86_64")]
@@ -202,6 +204,26 @@ pub(crate) const SHIFTER: f64 = 6755399441055744.0;
 pub(crate) fn round_by_shifter<L: Lane>(t: L) -> (L, L) {
     let q = t + L::splat(SHIFTER);
     (q, q - L::splat(SHIFTER))
+}
+
+/// Row `bits(idx) mod N` of `table` for every lane, one value per column (`N` a power of two:
+/// the mask keeps every index inside the table, whatever the lane holds). Lane by lane loads, the
+/// same on every path, so a table-driven kernel reads the same values in each lane as its scalar
+/// twin.
+#[inline(always)]
+pub(crate) fn gather<L: Lane, const K: usize, const N: usize>(
+    idx: L,
+    table: &[[f64; K]; N],
+) -> [L; K] {
+    const { assert!(N.is_power_of_two()) };
+    let mut cols = [L::splat(0.0).to_array(); K];
+    for (lane, v) in idx.to_array().as_ref().iter().enumerate() {
+        let row = &table[v.to_bits() as usize & (N - 1)];
+        for (col, x) in cols.iter_mut().zip(row) {
+            col.as_mut()[lane] = *x;
+        }
+    }
+    cols.map(L::from_array)
 }
 
 /// Which implementation of the lane kernels runs.

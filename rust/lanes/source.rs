@@ -3,8 +3,8 @@
 //! library's scalar code as it was (the same libm calls, the same bits), with [`Kernel`] every
 //! path computes the bits of the kernel's scalar twin (`trig::sin_cos`, `pow::pow_positive`).
 //! The arm and the surface take separate sources ([`PlantTrig`], the kernel: the plant since
-//! session 13, the controller's models and `M`, `C`, `G` since session 14; [`SurfacePow`], libm:
-//! the kernel's `pow` slowed the controller's step, docs/SIMD.md).
+//! session 13, the controller's models and `M`, `C`, `G` since session 14; [`SurfacePow`], the
+//! kernel since session 15, docs/SIMD.md).
 
 use super::pow::pow_positive;
 use super::trig::sin_cos;
@@ -17,10 +17,11 @@ use super::Lane;
 /// (three glibc `sincos` calls before, issue 11, BENCHMARKS.md).
 pub type PlantTrig = Kernel;
 /// Where the sliding surface (eq. 11) takes its `|e|^alpha`, on the scalar path and in lanes:
-/// libm's `powf` (lane by lane in the lanes). The kernel's `pow`, even two joints at a time in
-/// an SSE2 pair, made the controller's step slower (DITSMPC with a fixed model 47-48 -> 66-70
-/// ns, BENCHMARKS.md), and that step is what runs in a real loop.
-pub type SurfacePow = Libm;
+/// the kernel's table-driven `pow` (since session 15; at most 0.51 ulp against mpmath), two
+/// joints at a time in an SSE2 pair on the scalar path, as fast as glibc's two calls in the
+/// controller's step (BENCHMARKS.md). glibc's `powf` before: lane by lane, it was a quarter of
+/// the lane loop's instructions.
+pub type SurfacePow = Kernel;
 
 /// Sines and cosines, for the plants.
 pub trait TrigSource {

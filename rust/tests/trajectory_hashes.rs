@@ -114,8 +114,8 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
     ("main", "stable", "ditsmc", "reference", 0xff137916156749eb),
     ("main", "stable", "ditsmc", "measured", 0x37c5c1f312474255),
     ("main", "stable", "aditsmc", "fixed", 0xa30369ed505d9dec),
-    ("main", "stable", "aditsmc", "reference", 0xbc6242fdc87bd726),
-    ("main", "stable", "aditsmc", "measured", 0xdaef37657bc45bcf),
+    ("main", "stable", "aditsmc", "reference", 0xb3cfe081c168ac6d),
+    ("main", "stable", "aditsmc", "measured", 0x993c5917e5a76465),
     ("main", "stable", "ditsmpc", "fixed", 0x5e3eaa125b53f014),
     ("main", "stable", "ditsmpc", "reference", 0x5e1063beee711ee4),
     ("main", "stable", "ditsmpc", "measured", 0xf14238ffb59f7d46),
@@ -186,7 +186,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "stable",
         "aditsmc",
         "measured",
-        0x22eeae3f0d5092a4,
+        0x8ab031e2abd7eba1,
     ),
     ("complex", "stable", "ditsmpc", "fixed", 0xa6ed3cc2ddc71634),
     (
@@ -212,7 +212,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         0x07ebaa561d7d4cc7,
     ),
     ("sampled", "paper", "ditsmc", "measured", 0x92b97ab6c93bab03),
-    ("sampled", "paper", "aditsmc", "fixed", 0x778989e61f107f03),
+    ("sampled", "paper", "aditsmc", "fixed", 0x773b42640145a6d8),
     (
         "sampled",
         "paper",
@@ -270,7 +270,7 @@ const PINNED: &[(&str, &str, &str, &str, u64)] = &[
         "stable",
         "aditsmc",
         "measured",
-        0x48f926b1c6e751fd,
+        0xf7cc06d708229c9d,
     ),
     ("sampled", "stable", "ditsmpc", "fixed", 0x13205121abb66dab),
     (
@@ -331,8 +331,8 @@ fn every_trajectory_is_bit_identical_to_the_pinned_hash() {
 /// recomputed for the hold's three-sum series (session 10), for the plant's lane-kernel
 /// sines and cosines (session 13) and for the models' (session 14).
 const PINNED_PAPER_MAIN: &[(&str, u64)] = &[
-    ("ditsmc", 0xcfd043e80c5f1105),
-    ("aditsmc", 0x8e9700dc3c42e433),
+    ("ditsmc", 0x2f99c7c0f98fadca),
+    ("aditsmc", 0x638a34942bbb0754),
     ("ditsmpc", 0x541878704724993f),
 ];
 
