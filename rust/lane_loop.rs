@@ -21,7 +21,7 @@ use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
-use crate::metrics::{EstimateErrorAccumulator, MetricAccumulator};
+use crate::metrics::LaneMetrics;
 use crate::plant::{rk4_lanes, Arm2, FullState, State};
 use crate::scenario::Scenario;
 use crate::simulate::{completed, divergence, rng_for_seed, RunResult, CANCEL_CHECK_WORK};
@@ -122,14 +122,34 @@ pub(crate) struct LaneRun<'a> {
     pub cancel: &'a AtomicBool,
 }
 
-/// One seed's row under way.
+/// One seed's row under way (its metrics are in the lanes: `LaneMetrics`).
 struct Row {
     rng: ChaCha8Rng,
-    acc: MetricAccumulator<2>,
-    estimate_error: EstimateErrorAccumulator<2>,
     /// `Some` once the row is over: the failure's step and message, or a refused step (`None`
     /// message: the caller recomputes the seed).
     end: Option<(usize, Option<String>)>,
+}
+
+/// The lanes whose row is still running.
+#[inline(always)]
+fn live_lanes<L: Lane>(rows: &[Row]) -> L::Mask {
+    let mut a = L::splat(0.0).to_array();
+    for (v, row) in a.as_mut().iter_mut().zip(rows) {
+        *v = if row.end.is_none() { 1.0 } else { 0.0 };
+    }
+    L::from_array(a).gt(L::splat(0.0))
+}
+
+/// The lanes whose next state leaves the divergence bound or is not finite (`divergence`'s
+/// test, lane by lane).
+#[inline(always)]
+fn diverged<L: Lane>(next: &[[L; 2]; 2], bound: f64) -> L::Mask {
+    let bound = L::splat(bound);
+    let mut out = !L::splat(0.0).eq(L::splat(0.0));
+    for v in next.iter().flatten() {
+        out = out | !v.is_finite() | v.abs().gt(bound);
+    }
+    out
 }
 
 impl LaneTask for LaneRun<'_> {
@@ -152,12 +172,11 @@ impl LaneTask for LaneRun<'_> {
             .iter()
             .map(|&seed| Row {
                 rng: rng_for_seed(seed),
-                acc: MetricAccumulator::default(),
-                estimate_error: EstimateErrorAccumulator::default(),
                 end: None,
             })
             .collect();
-        let output = *ctrl.models().output();
+        let mut metrics = LaneMetrics::<L, 2>::new();
+        let mut live = live_lanes::<L>(&rows);
         let normal = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
         let s0: FullState<2, 2> = sc.initial(plant);
         let mut s: [[L; 2]; 2] =
@@ -171,7 +190,7 @@ impl LaneTask for LaneRun<'_> {
             Vector2::new(v[0].to_array().as_ref()[j], v[1].to_array().as_ref()[j])
         };
         for k in 0..n_steps {
-            if rows.iter().all(|row| row.end.is_some()) {
+            if !live.any() {
                 break;
             }
             countdown -= 1;
@@ -199,46 +218,62 @@ impl LaneTask for LaneRun<'_> {
                 }
             }
             let out = plan.step(self.models.at(k), &measured, &r, &r_next, &mut mem);
-            let refused = out.failed.bitmask();
-            let mut torque = [[0.0; 2]; 8];
-            let d_fixed = track.disturbance[k];
-            for (j, row) in rows.iter_mut().enumerate() {
-                if row.end.is_some() {
-                    continue;
+            if (out.failed & live).any() {
+                let refused = out.failed.bitmask();
+                for (j, row) in rows.iter_mut().enumerate() {
+                    if row.end.is_none() && refused & (1 << j) != 0 {
+                        row.end = Some((k, None));
+                    }
                 }
-                if refused & (1 << j) != 0 {
-                    row.end = Some((k, None));
-                    continue;
-                }
-                let mut d = d_fixed;
-                if sc.torque_noise_sigma > 0.0 {
-                    d += SVector::<f64, 2>::from_fn(|_, _| {
-                        sc.torque_noise_sigma * normal(&mut row.rng)
-                    });
-                }
-                let tau = lane(&out.tau, j);
-                torque[j] = (tau + d).into();
+                live = live_lanes::<L>(&rows);
             }
-            let u = [pack::<L>(&torque, 0, lanes), pack::<L>(&torque, 1, lanes)];
+            // tau + d, d the deterministic disturbance plus each seed's torque noise (the
+            // scalar loop's `d += noise`, then `tau + d`).
+            let d_fixed = track.disturbance[k];
+            let mut u: [L; 2] = std::array::from_fn(|i| L::splat(d_fixed[i]));
+            if sc.torque_noise_sigma > 0.0 {
+                let mut draws = [[0.0; 2]; 8];
+                for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
+                    if row.end.is_none() {
+                        for v in d.iter_mut() {
+                            *v = sc.torque_noise_sigma * normal(&mut row.rng);
+                        }
+                    }
+                }
+                for (i, v) in u.iter_mut().enumerate() {
+                    *v = *v + pack::<L>(&draws, i, lanes);
+                }
+            }
+            for (v, t) in u.iter_mut().zip(&out.tau) {
+                *v = *t + *v;
+            }
             let next = rk4_lanes::<Arm2, L, PlantTrig, 2>(plant, &s, &u, ts, sc.substeps);
             let settled = k as f64 * ts >= sc.settling_time - 1e-12;
-            for (j, row) in rows.iter_mut().enumerate() {
-                if row.end.is_some() {
-                    continue;
+            let gone = diverged(&next, sc.divergence_bound) & live;
+            if gone.any() {
+                let gone = gone.bitmask();
+                for (j, row) in rows.iter_mut().enumerate() {
+                    if gone & (1 << j) != 0 {
+                        let next_j = FullState::<2, 2>::from_columns(&[
+                            lane(&next[0], j),
+                            lane(&next[1], j),
+                        ]);
+                        let message = divergence(&next_j, k, sc)
+                            .unwrap_or_else(|| "diverged (lane check)".to_string());
+                        row.end = Some((k, Some(message)));
+                    }
                 }
-                let next_j =
-                    FullState::<2, 2>::from_columns(&[lane(&next[0], j), lane(&next[1], j)]);
-                if let Some(message) = divergence(&next_j, k, sc) {
-                    row.end = Some((k, Some(message)));
-                    continue;
-                }
-                let e = lane(&s[0], j) - r.q;
-                row.acc.push(&e, &lane(&out.tau, j), settled);
-                if settled {
-                    // The lumped disturbance the step's estimate stood for (as `run_loop`).
-                    let cd = output.measure(&next_j) - lane(&mem.predicted, j);
-                    row.estimate_error.push(&(cd - lane(&mem.current, j)));
-                }
+                live = live_lanes::<L>(&rows);
+            }
+            let rq: [L; 2] = std::array::from_fn(|i| L::splat(r.q[i]));
+            let e: [L; 2] = std::array::from_fn(|i| s[0][i] - rq[i]);
+            metrics.push(live, &e, &out.tau, settled);
+            if settled {
+                // The lumped disturbance the step's estimate stood for (as `run_loop`).
+                let y = plan.measure(&next);
+                let error: [L; 2] =
+                    std::array::from_fn(|i| (y[i] - mem.predicted[i]) - mem.current[i]);
+                metrics.push_estimate_error(live, &error);
             }
             s = next;
             r = r_next;
@@ -246,16 +281,18 @@ impl LaneTask for LaneRun<'_> {
         let results = rows
             .iter()
             .zip(self.seeds)
-            .map(|(row, &seed)| {
+            .enumerate()
+            .map(|(j, (row, &seed))| {
                 let (success, message, failed_step) = match &row.end {
                     None => (true, completed(n_steps), None),
                     Some((_, None)) => return None,
                     Some((k, Some(m))) => (false, m.clone(), Some(*k)),
                 };
+                let (acc, estimate_error) = metrics.row(j);
                 Some(RunResult {
                     seed,
-                    metrics: row.acc.finish(),
-                    estimate_error: row.estimate_error.finish(),
+                    metrics: acc.finish(),
+                    estimate_error: estimate_error.finish(),
                     success,
                     message,
                     failed_step,

@@ -3,6 +3,8 @@
 //! (Section 5), plus the largest error after settling, the RMS torque and a chattering share.
 
 use nalgebra::SVector;
+
+use crate::lanes::Lane;
 use serde::{Deserialize, Serialize};
 
 /// Every metric's name (as in `Metrics`, Python's result columns and `ditsmpc.METRICS`) with
@@ -153,6 +155,137 @@ impl<const N: usize> EstimateErrorAccumulator<N> {
         } else {
             (self.sum / (self.steps * N) as f64).sqrt()
         }
+    }
+}
+
+/// `MetricAccumulator` and `EstimateErrorAccumulator` of the rows in `L::LANES` lanes at once (the
+/// lane loop, issue 18). Each lane does the scalar accumulators' operations in their order
+/// (nalgebra's `norm_squared`, `amax` and `sum` run from zero over the entries in turn), so
+/// [`LaneMetrics::row`] is what the scalar loop holds: the same bits. A lane that is not `live`
+/// keeps its values (its row ended).
+pub(crate) struct LaneMetrics<L: Lane, const N: usize> {
+    sum_e2: L,
+    sum_tau2: L,
+    iafv: L,
+    max_abs_error: L,
+    /// Counts, exact in an `f64` below `2^53`.
+    settled_steps: L,
+    sign_changes: L,
+    steps: L,
+    /// The group's pushes: every live lane's own count of steps.
+    pushed: usize,
+    last_tau: [L; N],
+    last_delta: [L; N],
+    estimate_sum: L,
+    estimate_steps: L,
+}
+
+/// `sum_i v_i^2` from zero, in order (nalgebra's `norm_squared` of a vector).
+#[inline(always)]
+fn squares<L: Lane, const N: usize>(v: &[L; N]) -> L {
+    let mut acc = L::splat(0.0);
+    for x in v {
+        acc = acc + *x * *x;
+    }
+    acc
+}
+
+/// `new` in the `live` lanes, `old` in the others (a function, not a closure: lane code stays
+/// inside its vector entry, module `lanes`).
+#[inline(always)]
+fn keep<L: Lane>(live: L::Mask, old: L, new: L) -> L {
+    L::select(live, new, old)
+}
+
+impl<L: Lane, const N: usize> LaneMetrics<L, N> {
+    pub(crate) fn new() -> Self {
+        let zero = L::splat(0.0);
+        Self {
+            sum_e2: zero,
+            sum_tau2: zero,
+            iafv: zero,
+            max_abs_error: zero,
+            settled_steps: zero,
+            sign_changes: zero,
+            steps: zero,
+            pushed: 0,
+            last_tau: [zero; N],
+            last_delta: [zero; N],
+            estimate_sum: zero,
+            estimate_steps: zero,
+        }
+    }
+
+    /// `MetricAccumulator::push` of the `live` lanes.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, live: L::Mask, e: &[L; N], tau: &[L; N], settled: bool) {
+        let one = L::splat(1.0);
+        self.sum_e2 = keep(live, self.sum_e2, self.sum_e2 + squares(e));
+        self.sum_tau2 = keep(live, self.sum_tau2, self.sum_tau2 + squares(tau));
+        if settled {
+            // nalgebra's `amax`: the first |e_i|, then each larger one.
+            let mut amax = e[0].abs();
+            for v in &e[1..] {
+                amax = L::select(v.abs().gt(amax), v.abs(), amax);
+            }
+            self.max_abs_error = keep(live, self.max_abs_error, self.max_abs_error.max_num(amax));
+            self.settled_steps = keep(live, self.settled_steps, self.settled_steps + one);
+        }
+        if self.pushed >= 1 {
+            let mut delta = *tau;
+            let mut abs_sum = L::splat(0.0);
+            for (d, last) in delta.iter_mut().zip(&self.last_tau) {
+                *d = *d - *last;
+                abs_sum = abs_sum + d.abs();
+            }
+            self.iafv = keep(live, self.iafv, self.iafv + abs_sum);
+            if self.pushed >= 2 {
+                for (d, last) in delta.iter().zip(&self.last_delta) {
+                    let flips = (*d * *last).lt(L::splat(0.0));
+                    let counted = self.sign_changes + L::select(flips, one, L::splat(0.0));
+                    self.sign_changes = keep(live, self.sign_changes, counted);
+                }
+            }
+            for (last, d) in self.last_delta.iter_mut().zip(delta) {
+                *last = keep(live, *last, d);
+            }
+        }
+        for (last, t) in self.last_tau.iter_mut().zip(tau) {
+            *last = keep(live, *last, *t);
+        }
+        self.steps = keep(live, self.steps, self.steps + one);
+        self.pushed += 1;
+    }
+
+    /// `EstimateErrorAccumulator::push` of the `live` lanes.
+    #[inline(always)]
+    pub(crate) fn push_estimate_error(&mut self, live: L::Mask, error: &[L; N]) {
+        self.estimate_sum = keep(live, self.estimate_sum, self.estimate_sum + squares(error));
+        let steps = self.estimate_steps + L::splat(1.0);
+        self.estimate_steps = keep(live, self.estimate_steps, steps);
+    }
+
+    /// Lane `j`'s accumulators, as the scalar loop would hold them.
+    pub(crate) fn row(&self, j: usize) -> (MetricAccumulator<N>, EstimateErrorAccumulator<N>) {
+        let at = |v: &L| v.to_array().as_ref()[j];
+        let steps = at(&self.steps) as usize;
+        let acc = MetricAccumulator {
+            sum_e2: at(&self.sum_e2),
+            sum_tau2: at(&self.sum_tau2),
+            iafv: at(&self.iafv),
+            max_abs_error: at(&self.max_abs_error),
+            settled_steps: at(&self.settled_steps) as usize,
+            sign_changes: at(&self.sign_changes) as u64,
+            increments: (N * steps.saturating_sub(2)) as u64,
+            steps,
+            last_tau: (steps > 0).then(|| SVector::from_fn(|i, _| at(&self.last_tau[i]))),
+            last_delta: SVector::from_fn(|i, _| at(&self.last_delta[i])),
+        };
+        let estimate = EstimateErrorAccumulator {
+            sum: at(&self.estimate_sum),
+            steps: at(&self.estimate_steps) as usize,
+        };
+        (acc, estimate)
     }
 }
 

@@ -143,7 +143,7 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
 
     /// `y = q + kappa q'` of every lane of `s` (`s[j]` the state block `j`).
     #[inline(always)]
-    fn measure<L: Lane>(&self, s: &[[L; N]; K]) -> [L; N] {
+    pub(crate) fn measure<L: Lane>(&self, s: &[[L; N]; K]) -> [L; N] {
         let kappa = L::splat(self.kappa);
         std::array::from_fn(|i| s[self.position][i] + s[self.velocity][i] * kappa)
     }
