@@ -230,7 +230,7 @@ impl LaneTask for LaneRun<'_> {
             // tau + d, d the deterministic disturbance plus each seed's torque noise (the
             // scalar loop's `d += noise`, then `tau + d`).
             let d_fixed = track.disturbance[k];
-            let mut u: [L; 2] = std::array::from_fn(|i| L::splat(d_fixed[i]));
+            let mut u = [L::splat(d_fixed[0]), L::splat(d_fixed[1])];
             if sc.torque_noise_sigma > 0.0 {
                 let mut draws = [[0.0; 2]; 8];
                 for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
@@ -265,14 +265,15 @@ impl LaneTask for LaneRun<'_> {
                 }
                 live = live_lanes::<L>(&rows);
             }
-            let rq: [L; 2] = std::array::from_fn(|i| L::splat(r.q[i]));
-            let e: [L; 2] = std::array::from_fn(|i| s[0][i] - rq[i]);
+            let e = [s[0][0] - L::splat(r.q[0]), s[0][1] - L::splat(r.q[1])];
             metrics.push(live, &e, &out.tau, settled);
             if settled {
                 // The lumped disturbance the step's estimate stood for (as `run_loop`).
                 let y = plan.measure(&next);
-                let error: [L; 2] =
-                    std::array::from_fn(|i| (y[i] - mem.predicted[i]) - mem.current[i]);
+                let mut error = y;
+                for ((v, p), c) in error.iter_mut().zip(&mem.predicted).zip(&mem.current) {
+                    *v = (*v - *p) - *c;
+                }
                 metrics.push_estimate_error(live, &error);
             }
             s = next;

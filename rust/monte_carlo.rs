@@ -61,13 +61,15 @@ where
     )
 }
 
-/// The lane path `monte_carlo` takes where the lane loop covers a batch: AVX2 when the CPU has
-/// it, else SSE2 (every x86-64 CPU), else one seed at a time. Not AVX-512: with libm's `pow`
-/// called lane by lane (the bits of the scalar runs), its eight lanes are no faster than AVX2's
-/// four on the development machine (BENCHMARKS.md, "Seeds in lanes (issue 18), session 13");
-/// `monte_carlo_on` runs any path.
+/// The lane path `monte_carlo` takes where the lane loop covers a batch: the widest the CPU
+/// has (AVX-512, AVX2, SSE2 on every x86-64 CPU; one seed at a time elsewhere). Since the
+/// surface's `pow` is the lane kernel's (session 15), eight AVX-512 lanes are faster than four
+/// AVX2 ones (59-62 against 82-87 ns per seed-step, BENCHMARKS.md, "Seeds in lanes (issue 18),
+/// session 15"); `monte_carlo_on` runs any path.
 pub fn default_lanes() -> Option<Path> {
-    [Path::Avx2, Path::Sse2].into_iter().find(|p| p.available())
+    [Path::Avx512, Path::Avx2, Path::Sse2]
+        .into_iter()
+        .find(|p| p.available())
 }
 
 /// [`monte_carlo`] with the seeds in the lanes of `lanes` where the lane loop covers the batch

@@ -150,7 +150,7 @@ def test_every_lane_path_gives_the_rows_of_one_seed_at_a_time(method, sigma, bou
         for f in (*FIELDS, "estimate_error"):  # bit for bit, NaN included
             assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
     auto = monte_carlo(c, sc, seeds, n_threads=1, progress=False)
-    assert auto.lanes == next((p for p in ("avx2", "sse2") if p in LANE_PATHS), "off")
+    assert auto.lanes == next((p for p in ("avx512", "avx2", "sse2") if p in LANE_PATHS), "off")
     assert_same(auto, off)
 
 

@@ -125,6 +125,24 @@ impl Lane for F64x4 {
         F64x4(unsafe { _mm256_sqrt_pd(self.0) })
     }
     #[inline(always)]
+    fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        let mut cols = [F64x4::splat(0.0); K];
+        // SAFETY: every index is `(bits mod N) K + col < N K`, inside `table`.
+        unsafe {
+            let row = _mm256_and_si256(_mm256_castpd_si256(self.0), _mm256_set1_epi64x(N as i64 - 1));
+            let mut at = _mm256_setzero_si256();
+            for _ in 0..K {
+                at = _mm256_add_epi64(at, row);
+            }
+            let base = table.as_ptr().cast::<f64>();
+            for col in cols.iter_mut() {
+                *col = F64x4(_mm256_i64gather_pd::<8>(base, at));
+                at = _mm256_add_epi64(at, _mm256_set1_epi64x(1));
+            }
+        }
+        cols
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         F64x4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
     }

@@ -130,6 +130,24 @@ impl Lane for F64x8 {
         F64x8(unsafe { _mm512_sqrt_pd(self.0) })
     }
     #[inline(always)]
+    fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        let mut cols = [F64x8::splat(0.0); K];
+        // SAFETY: every index is `(bits mod N) K + col < N K`, inside `table`.
+        unsafe {
+            let row = _mm512_and_si512(_mm512_castpd_si512(self.0), _mm512_set1_epi64(N as i64 - 1));
+            let mut at = _mm512_setzero_si512();
+            for _ in 0..K {
+                at = _mm512_add_epi64(at, row);
+            }
+            let base = table.as_ptr().cast::<f64>();
+            for col in cols.iter_mut() {
+                *col = F64x8(_mm512_i64gather_pd::<8>(at, base));
+                at = _mm512_add_epi64(at, _mm512_set1_epi64(1));
+            }
+        }
+        cols
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         self.bits_and(!(1u64 << 63))
     }

@@ -156,6 +156,21 @@ pub trait Lane:
     /// `sqrt(x)`, correctly rounded (IEEE 754: `sqrtsd` and `vsqrtpd` give the same bits).
     fn sqrt(self) -> Self;
 
+    /// Row `bits(self) mod N` of `table` for every lane, one value per column (`N` a power of
+    /// two: the mask keeps every index inside the table, whatever the lane holds). Loads only,
+    /// so every path reads the same values as the scalar twin; lane by lane here, the hardware
+    /// gather on AVX2 and AVX-512.
+    #[inline(always)]
+    fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        let mut cols = [Self::splat(0.0).to_array(); K];
+        for (lane, v) in self.to_array().as_ref().iter().enumerate() {
+            let row = &table[v.to_bits() as usize & (N - 1)];
+            for (col, x) in cols.iter_mut().zip(row) {
+                col.as_mut()[lane] = *x;
+            }
+        }
+        cols.map(Self::from_array)
+    }
     /// `|self|` with the sign bit of `sign` (`f64::copysign`).
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
@@ -206,24 +221,14 @@ pub(crate) fn round_by_shifter<L: Lane>(t: L) -> (L, L) {
     (q, q - L::splat(SHIFTER))
 }
 
-/// Row `bits(idx) mod N` of `table` for every lane, one value per column (`N` a power of two:
-/// the mask keeps every index inside the table, whatever the lane holds). Lane by lane loads, the
-/// same on every path, so a table-driven kernel reads the same values in each lane as its scalar
-/// twin.
+/// Row `bits(idx) mod N` of `table` for every lane, one value per column ([`Lane::gather_rows`]).
 #[inline(always)]
 pub(crate) fn gather<L: Lane, const K: usize, const N: usize>(
     idx: L,
     table: &[[f64; K]; N],
 ) -> [L; K] {
     const { assert!(N.is_power_of_two()) };
-    let mut cols = [L::splat(0.0).to_array(); K];
-    for (lane, v) in idx.to_array().as_ref().iter().enumerate() {
-        let row = &table[v.to_bits() as usize & (N - 1)];
-        for (col, x) in cols.iter_mut().zip(row) {
-            col.as_mut()[lane] = *x;
-        }
-    }
-    cols.map(L::from_array)
+    idx.gather_rows(table)
 }
 
 /// Which implementation of the lane kernels runs.

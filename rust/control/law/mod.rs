@@ -56,13 +56,17 @@ pub fn sign_lanes<L: Lane>(x: L) -> L {
 /// to right), so that each lane is the scalar product's bits.
 #[inline(always)]
 pub fn mat_vec_lanes<L: Lane, const N: usize>(m: &SMatrix<f64, N, N>, x: &[L; N]) -> [L; N] {
-    std::array::from_fn(|i| {
+    // A loop, not `array::from_fn`: the compiler left that closure out of the vector entry
+    // (callgrind: an out-of-line `try_from_fn` of AVX2 code once per lane step; module `lanes`).
+    let mut out = [L::splat(0.0); N];
+    for (i, o) in out.iter_mut().enumerate() {
         let mut acc = L::splat(m[(i, 0)]) * x[0];
         for (j, xj) in x.iter().enumerate().skip(1) {
             acc = acc + L::splat(m[(i, j)]) * *xj;
         }
-        acc
-    })
+        *o = acc;
+    }
+    out
 }
 
 /// What a law's lane torque sees ([`Law::torque_lanes`]): [`LawInput`]'s vectors for
