@@ -126,9 +126,8 @@ where
             ));
         }
         // A held model exists only where the policy keeps one made at a step.
-        let holds = self.law().uses_model()
-            && self.models().keeps()
-            && self.models().fixed().is_none();
+        let holds =
+            self.law().uses_model() && self.models().keeps() && self.models().fixed().is_none();
         let model_point = saved.model_point;
         let model = match saved.model_point {
             None => None,

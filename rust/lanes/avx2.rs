@@ -129,7 +129,10 @@ impl Lane for F64x4 {
         let mut cols = [F64x4::splat(0.0); K];
         // SAFETY: every index is `(bits mod N) K + col < N K`, inside `table`.
         unsafe {
-            let row = _mm256_and_si256(_mm256_castpd_si256(self.0), _mm256_set1_epi64x(N as i64 - 1));
+            let row = _mm256_and_si256(
+                _mm256_castpd_si256(self.0),
+                _mm256_set1_epi64x(N as i64 - 1),
+            );
             let mut at = _mm256_setzero_si256();
             for _ in 0..K {
                 at = _mm256_add_epi64(at, row);

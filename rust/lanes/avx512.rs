@@ -134,7 +134,8 @@ impl Lane for F64x8 {
         let mut cols = [F64x8::splat(0.0); K];
         // SAFETY: every index is `(bits mod N) K + col < N K`, inside `table`.
         unsafe {
-            let row = _mm512_and_si512(_mm512_castpd_si512(self.0), _mm512_set1_epi64(N as i64 - 1));
+            let row =
+                _mm512_and_si512(_mm512_castpd_si512(self.0), _mm512_set1_epi64(N as i64 - 1));
             let mut at = _mm512_setzero_si512();
             for _ in 0..K {
                 at = _mm512_add_epi64(at, row);
