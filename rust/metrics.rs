@@ -160,7 +160,8 @@ impl<const N: usize> EstimateErrorAccumulator<N> {
 
 /// `MetricAccumulator` and `EstimateErrorAccumulator` of the rows in `L::LANES` lanes at once (the
 /// lane loop, issue 18). Each lane does the scalar accumulators' operations in their order
-/// (nalgebra's `norm_squared`, `amax` and `sum` run from zero over the entries in turn), so
+/// (nalgebra's `norm_squared` and `sum` run from zero over the entries in turn, `amax` from
+/// `|e_0|` by simba's `simd_max`: `if a >= b { a } else { b }`), so
 /// [`LaneMetrics::row`] is what the scalar loop holds: the same bits. A lane that is not `live`
 /// keeps its values (its row ended).
 pub(crate) struct LaneMetrics<L: Lane, const N: usize> {
@@ -223,10 +224,11 @@ impl<L: Lane, const N: usize> LaneMetrics<L, N> {
         self.sum_e2 = keep(live, self.sum_e2, self.sum_e2 + squares(e));
         self.sum_tau2 = keep(live, self.sum_tau2, self.sum_tau2 + squares(tau));
         if settled {
-            // nalgebra's `amax`: the first |e_i|, then each larger one.
+            // nalgebra's `amax`: `|e_0|`, then `simd_max(amax, |e_i|)`, which keeps `amax` where
+            // `amax >= |e_i|` (so a NaN `amax` gives way, as in the scalar fold).
             let mut amax = e[0].abs();
             for v in &e[1..] {
-                amax = L::select(v.abs().gt(amax), v.abs(), amax);
+                amax = L::select(amax.ge(v.abs()), amax, v.abs());
             }
             self.max_abs_error = keep(live, self.max_abs_error, self.max_abs_error.max_num(amax));
             self.settled_steps = keep(live, self.settled_steps, self.settled_steps + one);
@@ -293,6 +295,92 @@ impl<L: Lane, const N: usize> LaneMetrics<L, N> {
 mod tests {
     use super::*;
     use nalgebra::Vector2;
+
+    /// `LaneMetrics` of two rows in an SSE2 pair (and of one in an `f64`) gives each row the
+    /// scalar accumulators' results bit for bit: random errors and torques with NaN entries and
+    /// sign changes, settled and unsettled steps, one row ending early at each of steps 0-3 and
+    /// 40, the other running on.
+    #[test]
+    fn lane_metrics_are_the_scalar_accumulators() {
+        use crate::lanes::Lane;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut draw = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            match seed % 23 {
+                0 => f64::NAN,
+                1 => 0.0,
+                _ => (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0,
+            }
+        };
+        for end in [0usize, 1, 2, 3, 40] {
+            let steps = 60;
+            let values: Vec<[[f64; 2]; 4]> = (0..steps)
+                .map(|_| std::array::from_fn(|_| [draw(), draw()]))
+                .collect();
+            // values[k] = [e row 0, e row 1, tau row 0, tau row 1].
+            let check = |lanes: &dyn Fn(usize) -> (Metrics, f64), row: usize, last: usize| {
+                let mut acc = MetricAccumulator::<2>::default();
+                let mut est = EstimateErrorAccumulator::<2>::default();
+                for (k, v) in values.iter().enumerate().take(last) {
+                    let settled = k >= 10;
+                    acc.push(&SVector::from(v[row]), &SVector::from(v[2 + row]), settled);
+                    if settled {
+                        est.push(&SVector::from(v[2 + row]));
+                    }
+                }
+                let (m, e) = lanes(row);
+                assert_eq!(
+                    format!("{:?} {:?}", m, e.to_bits()),
+                    format!("{:?} {:?}", acc.finish(), est.finish().to_bits()),
+                    "row {row}, ending at {last}"
+                );
+            };
+            #[cfg(target_arch = "x86_64")]
+            {
+                use crate::lanes::F64x2;
+                let mut lm = LaneMetrics::<F64x2, 2>::new();
+                for (k, v) in values.iter().enumerate() {
+                    let live = F64x2::from_array([1.0, if k < end { 1.0 } else { 0.0 }])
+                        .gt(F64x2::splat(0.0));
+                    let pair = |a: usize| [0, 1].map(|i| F64x2::from_array([v[a][i], v[a + 1][i]]));
+                    let settled = k >= 10;
+                    lm.push(live, &pair(0), &pair(2), settled);
+                    if settled {
+                        lm.push_estimate_error(live, &pair(2));
+                    }
+                }
+                let finish = |row: usize| {
+                    let (a, e) = lm.row(row);
+                    (a.finish(), e.finish())
+                };
+                check(&finish, 0, steps);
+                check(&finish, 1, end);
+            }
+            let mut one = LaneMetrics::<f64, 2>::new();
+            for (k, v) in values.iter().enumerate().take(end) {
+                one.push(true, &v[0], &v[2], k >= 10);
+                if k >= 10 {
+                    one.push_estimate_error(true, &v[2]);
+                }
+            }
+            let finish = |_: usize| {
+                let (a, e) = one.row(0);
+                (a.finish(), e.finish())
+            };
+            check(&finish, 0, end);
+        }
+        // nalgebra's `amax` of `(NaN, 5)` is 5 (`simd_max` keeps its first operand only when
+        // `a >= b`), which the largest error then takes.
+        let (e, tau) = (Vector2::new(f64::NAN, 5.0), Vector2::zeros());
+        let mut acc = MetricAccumulator::<2>::default();
+        acc.push(&e, &tau, true);
+        let mut one = LaneMetrics::<f64, 2>::new();
+        one.push(true, &[f64::NAN, 5.0], &[0.0, 0.0], true);
+        assert_eq!(acc.finish().max_abs_error, 5.0);
+        assert_eq!(one.row(0).0.finish().max_abs_error, 5.0);
+    }
 
     #[test]
     fn hand_computed_metrics() {

@@ -63,10 +63,10 @@ def trig_samples():
 
 
 def pow_samples():
-    """x log-uniform in [1e-300, 1e300]; y in {5/7, 1/2, 0.9} or random in (0, 2]."""
+    """x log-uniform in [1e-300, 1e300]; y in {5/7, 1/2, 0.9, 3.7, 4} or random in (0, 2]."""
     rng = np.random.default_rng(RNG_SEED + 1)
     x = 10.0 ** rng.uniform(-300.0, 300.0, N)
-    ys = [5.0 / 7.0, 0.5, 0.9] + list(rng.uniform(0.0, 2.0, 3) + 1e-9)
+    ys = [5.0 / 7.0, 0.5, 0.9, 3.7, 4.0] + list(rng.uniform(0.0, 2.0, 3) + 1e-9)
     return x, ys
 
 

@@ -12,8 +12,8 @@
 //!
 //! Covered: the output `y = q + kappa q'`, the delay estimate (with `d_init` a constant, not
 //! `"model"`), the laws with a lane form (`Law::HAS_LANES`: DITSMC, ADITSMC, DITSMPC),
-//! `tau_max` clipping, a model fixed or along the reference (one for every lane), libm's
-//! `powf` lane by lane (so the bits are libm's). Anything else (`model = "measured"`, another
+//! `tau_max` clipping, a model fixed or along the reference (one for every lane), the
+//! surface's `pow` from [`SurfacePow`](crate::lanes::SurfacePow) (the lane kernel's, as on the scalar path). Anything else (`model = "measured"`, another
 //! output matrix or estimator, `dtau_max`, the constrained QP, a law without a lane form or
 //! with a memory of its own) has no plan ([`Controller::lane_plan`] is `None`): such a batch
 //! keeps the scalar path. A non-finite reference or a model prepared for another law refuses

@@ -1,5 +1,5 @@
 //! The integral terminal sliding function (eqs. 10-11), written once over [`Lane`] (issue 18):
-//! the `f64` methods are the instances with one lane and [`SurfacePow`] (libm's `powf`), the
+//! the `f64` methods are the instances with one lane and [`SurfacePow`] (the lane kernel's `pow` since session 15), the
 //! source the lanes of a Monte Carlo batch take too, so that they give the same bits.
 
 use nalgebra::SVector;

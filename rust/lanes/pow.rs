@@ -12,9 +12,10 @@
 //!    rounding error, recovered by splitting `r` (`r_hi c` and `r_lo c` are exact: `c` has 9
 //!    bits). `ln x = e ln2 + ln c + log1p(u)`, `log1p(u) = u + u^2 Q(u)` with `Q` the Taylor
 //!    polynomial of degree 5 (truncation below `2^-67` for `|u| <= 2^-8`); `e LN2_HI + hi(ln c)`
-//!    is exact (both multiples of `2^-42`), the sum with `r` error-free, so `ln x = lh + ll`
-//!    with an absolute error of about `2^-66`.
-//! 2. **`t = y ln x`** in double-double (Dekker's product, `y` split once).
+//!    is exact (both multiples of `2^-42`): `ln x = s1 + r + lo`, `lo` the small rest, with an
+//!    absolute error of about `2^-66`.
+//! 2. **`t = y ln x = th + tl`**: `y s1` and `y r` exactly (two of Dekker's products, `y` split
+//!    once), their sum error-free, `y lo` rounded; not renormalized.
 //! 3. **Exponential.** `k = round(t 128 / ln2)` (by `lanes::round_by_shifter`), `j = k mod 128`,
 //!    `r = t - k ln2/128` (Cody and Waite: `k LN2_128_HI` and the difference are exact), `|r| <=
 //!    ln2/256`, one double (its rounding is below `2^-62`); `e^r = 1 + p`, `p = r + r^2 E(r)`
@@ -27,9 +28,10 @@
 //!    when `y` is outside `(0, 4]` or NaN is computed by `f64::powf` (the platform's libm),
 //!    per lane, on every path.
 //!
-//! The table rows are read lane by lane ([`gather`]). Measured error against mpmath at 40
+//! The table rows are read by [`gather`] (`Lane::gather_rows`: the hardware gather on AVX2 and
+//! AVX-512, lane by lane elsewhere). Measured error against mpmath at 40
 //! digits: `pytest tests/test_lane_math.py -s` (20,000 `x` log-uniform over `[1e-300, 1e300]`
-//! for each of six `y`) and `python scripts/lane_math_accuracy.py`.
+//! for each of eight `y` up to 4) and `python scripts/lane_math_accuracy.py`.
 
 use super::dd::{split, two_sum};
 use super::pow_table::{EXP_TABLE, INV_LN2_128, LN2_128_HI, LN2_128_LO, LN2_HI, LN2_LO, LOG_TABLE};

@@ -98,8 +98,8 @@ fn scenarios() -> Vec<(&'static str, Scenario)> {
 /// `(reference, preset, law, model) -> hash`, computed at commit 63efb25 (before "Open core"),
 /// recomputed for the structured zero-order hold (issue 11 item 7), for its three-sum
 /// series (session 10), for the 2-DOF plant's sines and cosines from the lane kernel
-/// (issue 18, session 13) and for the controller's models taking theirs from it too (issue 11,
-/// session 14; CHANGELOG).
+/// (issue 18, session 13), for the controller's models taking theirs from it too (issue 11,
+/// session 14) and for the surface's `pow` from it (issue 18, session 15; CHANGELOG).
 const PINNED: &[(&str, &str, &str, &str, u64)] = &[
     ("main", "paper", "ditsmc", "fixed", 0xd2354de54ef6b43d),
     ("main", "paper", "ditsmc", "reference", 0x56d578f1f6d69ea5),
@@ -329,7 +329,8 @@ fn every_trajectory_is_bit_identical_to_the_pinned_hash() {
 /// (`||Z||_1 > 0.5`), and a change of that path once left every 4 s run above unchanged while
 /// it changed these runs in the last bits (session 5, CHANGELOG). Computed at f05bd1a,
 /// recomputed for the hold's three-sum series (session 10), for the plant's lane-kernel
-/// sines and cosines (session 13) and for the models' (session 14).
+/// sines and cosines (session 13), for the models' (session 14) and for the surface's `pow`
+/// (session 15).
 const PINNED_PAPER_MAIN: &[(&str, u64)] = &[
     ("ditsmc", 0x2f99c7c0f98fadca),
     ("aditsmc", 0x638a34942bbb0754),
