@@ -249,6 +249,8 @@ impl LaneTask for LaneRun<'_> {
             }
             let next = rk4_lanes::<Arm2, L, PlantTrig, 2>(plant, &s, &u, ts, sc.substeps);
             let settled = k as f64 * ts >= sc.settling_time - 1e-12;
+            // The lane mask only picks the candidates; the scalar loop's `divergence` decides
+            // and words the row's end.
             let gone = diverged(&next, sc.divergence_bound) & live;
             if gone.any() {
                 let gone = gone.bitmask();
@@ -258,9 +260,9 @@ impl LaneTask for LaneRun<'_> {
                             lane(&next[0], j),
                             lane(&next[1], j),
                         ]);
-                        let message = divergence(&next_j, k, sc)
-                            .unwrap_or_else(|| "diverged (lane check)".to_string());
-                        row.end = Some((k, Some(message)));
+                        if let Some(message) = divergence(&next_j, k, sc) {
+                            row.end = Some((k, Some(message)));
+                        }
                     }
                 }
                 live = live_lanes::<L>(&rows);

@@ -33,7 +33,7 @@
 //! digits: `pytest tests/test_lane_math.py -s` (20,000 `x` log-uniform over `[1e-300, 1e300]`
 //! for each of eight `y` up to 4) and `python scripts/lane_math_accuracy.py`.
 
-use super::dd::{split, two_sum};
+use super::dd::{horner2, split, two_sum};
 use super::pow_table::{EXP_TABLE, INV_LN2_128, LN2_128_HI, LN2_128_LO, LN2_HI, LN2_LO, LOG_TABLE};
 use super::{
     fallback, gather, map_slice, round_by_shifter, try_run_on, Lane, LaneMask, LaneTask, Path,
@@ -90,7 +90,7 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     // lo(ln c) is small.
     let s1 = e * L::splat(LN2_HI) + ln_c_hi;
     let r2 = r * r;
-    let lo = r2 * super::dd::horner2(r, r2, &Q) + (du + (e * L::splat(LN2_LO) + ln_c_lo));
+    let lo = r2 * horner2(r, r2, &Q) + (du + (e * L::splat(LN2_LO) + ln_c_lo));
     // t = y ln x = th + tl: y s1 and y r exactly (Dekker, `y` split once), y lo rounded. Not
     // renormalized: the exponential's reduction takes `th` and `tl` apart.
     let (yh, yl) = split(y);
@@ -104,7 +104,7 @@ pub fn pow_positive<L: Lane>(x: L, y: f64) -> L {
     let [t_hi, t_lo] = gather(kb, &EXP_TABLE);
     let rr = (th - k * L::splat(LN2_128_HI)) + (tl - k * L::splat(LN2_128_LO));
     let rr2 = rr * rr;
-    let p = rr + rr2 * super::dd::horner2(rr, rr2, &E);
+    let p = rr + rr2 * horner2(rr, rr2, &E);
     let scale = kb.bits_shr(7).bits_shl(52);
     let zero = x.eq(L::splat(0.0)) & !x.bit_set(63);
     let res = L::select(zero, L::splat(0.0), (t_hi + (t_lo + t_hi * p)) * scale);
