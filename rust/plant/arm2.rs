@@ -219,6 +219,27 @@ impl Angles {
 }
 
 impl LaneArm<2> for Arm2 {
+    /// One set of sines and cosines for `M`, `C` and `G` (three kernel evaluations before: the
+    /// computed-torque law's step, BENCHMARKS.md), summed as nalgebra sums `M q'' + C q' + G`
+    /// (the default `RigidArm::inverse_dynamics`: the same bits, tested below).
+    #[inline(always)]
+    fn inverse_dynamics_lanes<L: Lane, T: TrigSource>(
+        &self,
+        q: [L; 2],
+        dq: [L; 2],
+        ddq: [L; 2],
+    ) -> [L; 2] {
+        let (sc1, (s2, c2)) = T::sin_cos2(q[0], q[1]);
+        let c12 = T::cos_sum(q[0], q[1], sc1, (s2, c2));
+        let [m11, m12, m22] = self.mass_entries(c2);
+        let c = self.coriolis_entries(s2, dq);
+        let g = self.gravity_entries(sc1.1, c12);
+        [
+            ((m11 * ddq[0] + m12 * ddq[1]) + (c[0][0] * dq[0] + c[0][1] * dq[1])) + g[0],
+            ((m12 * ddq[0] + m22 * ddq[1]) + (c[1][0] * dq[0] + c[1][1] * dq[1])) + g[1],
+        ]
+    }
+
     /// With [`PlantTrig`] in one lane this is [`RigidArm::acceleration`] bit for bit (it is its
     /// body); with `Libm`, the arm's libm form (nalgebra's products, tested below).
     #[inline(always)]
@@ -262,9 +283,7 @@ impl RigidArm<2> for Arm2 {
         Vector2::new(g1, g2)
     }
 
-    /// One `Angles::at` for `M`, `C` and `G` (three kernel evaluations before: the
-    /// computed-torque law's step, BENCHMARKS.md), in the products' order of the default (the
-    /// same bits, tested below).
+    /// [`LaneArm::inverse_dynamics_lanes`] in one lane.
     #[inline]
     fn inverse_dynamics(
         &self,
@@ -272,13 +291,12 @@ impl RigidArm<2> for Arm2 {
         dq: &Vector2<f64>,
         ddq: &Vector2<f64>,
     ) -> Vector2<f64> {
-        let a = Angles::at(q);
-        let [m11, m12, m22] = self.mass_entries(a.q2.1);
-        let [[c11, c12], [c21, c22]] = self.coriolis_entries(a.q2.0, [dq[0], dq[1]]);
-        let [g1, g2] = self.gravity_entries(a.q1.1, a.sum.1);
-        let m = Matrix2::new(m11, m12, m12, m22);
-        let c = Matrix2::new(c11, c12, c21, c22);
-        m * ddq + c * dq + Vector2::new(g1, g2)
+        let [a, b] = self.inverse_dynamics_lanes::<f64, PlantTrig>(
+            [q[0], q[1]],
+            [dq[0], dq[1]],
+            [ddq[0], ddq[1]],
+        );
+        Vector2::new(a, b)
     }
 
     fn potential(&self, q: &Vector2<f64>) -> f64 {
@@ -343,11 +361,13 @@ mod tests {
     use crate::lanes::{Kernel, Libm};
     use std::marker::PhantomData;
 
-    /// `acceleration_lanes::<L, T>` of every input, lane group by lane group.
+    /// `acceleration_lanes::<L, T>` of every input `[q, q', tau]` (with `inverse`,
+    /// `inverse_dynamics_lanes` of `[q, q', q'']`), lane group by lane group.
     struct Accel<'a, T> {
         arm: &'a Arm2,
         inputs: &'a [[f64; 6]],
         source: PhantomData<T>,
+        inverse: bool,
     }
 
     impl<T: TrigSource> LaneTask for Accel<'_, T> {
@@ -356,11 +376,12 @@ mod tests {
             let mut out = Vec::with_capacity(self.inputs.len());
             for group in self.inputs.chunks_exact(L::LANES) {
                 let lane = |j| lane_of::<L, 6>(group, j);
-                let [a, b] = self.arm.acceleration_lanes::<L, T>(
-                    [lane(0), lane(1)],
-                    [lane(2), lane(3)],
-                    [lane(4), lane(5)],
-                );
+                let (q, dq, u) = ([lane(0), lane(1)], [lane(2), lane(3)], [lane(4), lane(5)]);
+                let [a, b] = if self.inverse {
+                    self.arm.inverse_dynamics_lanes::<L, T>(q, dq, u)
+                } else {
+                    self.arm.acceleration_lanes::<L, T>(q, dq, u)
+                };
                 let (a, b) = (a.to_array(), b.to_array());
                 out.extend(a.as_ref().iter().zip(b.as_ref()).map(|(x, y)| [*x, *y]));
             }
@@ -373,8 +394,42 @@ mod tests {
             arm,
             inputs,
             source: PhantomData,
+            inverse: false,
         };
         run_on(path, task)
+    }
+
+    /// `M q'' + C q' + G` of every input `[q, q', q'']` on every path is the scalar arm's
+    /// `RigidArm::inverse_dynamics` (the computed-torque law's), bit for bit (NaN as NaN).
+    #[test]
+    fn lane_inverse_dynamics_is_the_scalar_arms() {
+        let arm = Arm2::default();
+        let inputs = arm_inputs(4096, 19);
+        let scalar: Vec<[f64; 2]> = inputs
+            .iter()
+            .map(|s| {
+                let v = |i: usize| Vector2::new(s[i], s[i + 1]);
+                let t = RigidArm::inverse_dynamics(&arm, &v(0), &v(2), &v(4));
+                [t[0], t[1]]
+            })
+            .collect();
+        assert!(scalar.iter().flatten().filter(|v| v.is_finite()).count() > 8000);
+        for path in [Path::Scalar]
+            .into_iter()
+            .chain(vector_paths_here("inverse dynamics"))
+        {
+            let task = Accel::<Kernel> {
+                arm: &arm,
+                inputs: &inputs,
+                source: PhantomData,
+                inverse: true,
+            };
+            assert_eq!(
+                bits_nan_as_nan(&run_on(path, task)),
+                bits_nan_as_nan(&scalar),
+                "{path:?}"
+            );
+        }
     }
 
     /// The Jacobians as `accel_jacobians` computed them before the angles were shared

@@ -21,6 +21,15 @@ pub trait LaneArm<const N: usize>: RigidArm<N> {
         dq: [L; N],
         tau: [L; N],
     ) -> [L; N];
+
+    /// `M(q) q'' + C(q, q') q' + G(q)` of every lane: [`RigidArm::inverse_dynamics`] in one
+    /// lane with [`PlantTrig`](crate::lanes::PlantTrig) (the computed-torque law's lane form).
+    fn inverse_dynamics_lanes<L: Lane, T: TrigSource>(
+        &self,
+        q: [L; N],
+        dq: [L; N],
+        ddq: [L; N],
+    ) -> [L; N];
 }
 
 /// `[q, q']` of every lane.
