@@ -2,7 +2,7 @@
 each) per law under the stable preset. Prints wall time on 2 threads, closed-loop steps per
 second, parallel efficiency from 1 to 2 threads (measured on a subset, same run), and the peak
 memory of each batch (child process, ru_maxrss), plus divergence rates per law and preset.
-First, issue 18's table: in one run, ns per seed-step of every lane path against one seed at a
+First, issue 18's table (the paper's three laws and the computed-torque baseline): in one run, ns per seed-step of every lane path against one seed at a
 time (``lanes="off"``, the scalar path) on one thread, their ratio, the parallel efficiency of
 the default path on 2 threads, and ``monte_carlo`` of the lane seeds against as many
 ``simulate`` calls (docs/SIMD.md).
@@ -55,7 +55,7 @@ def lanes_table(seeds):
     sc = scenarios.paper_main
     print(f"seeds in lanes: {seeds} seeds of paper_main (stable preset, {sc.n_steps} steps each), one thread unless said")
     print(f"{'law':8s} {'round':>5s} " + " ".join(f"{p:>14s}" for p in paths) + f" {'auto on 2 thr':>14s} {'eff':>5s} {'mc/simulate':>11s}")
-    for method in ("ditsmc", "aditsmc", "ditsmpc"):
+    for method in ("ditsmc", "aditsmc", "ditsmpc", "ctc"):
         c = Controller.stable(method)
         for rnd in range(2):
             ns = {}

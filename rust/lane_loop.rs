@@ -1,6 +1,7 @@
-//! The closed loop of several seeds at once, one seed per SIMD lane (issue 18, item 5): the
-//! 2-DOF arm, a controller with a lane plan (`Controller::lane_plan`), its models fixed or along
-//! the reference. Per step, the controller (`LanePlan::step`) and the plant's RK4
+//! The closed loop of several seeds at once, one seed per SIMD lane (issue 18, item 5): a rigid
+//! arm with a lane form (`LaneArm`: the 2-DOF arm, the serial arms), a controller with a lane
+//! plan (`Controller::lane_plan`), its models fixed or along the reference (or none, for the
+//! computed-torque law). Per step, the controller (`LanePlan::step`) and the plant's RK4
 //! (`rk4_lanes`, the lane kernel's sines and cosines, `lanes::PlantTrig`) run on every lane; each seed draws its
 //! own noise from its own stream in the scalar loop's order, and its row's bookkeeping
 //! (divergence, metrics, the estimate's error) is the scalar loop's, on its lane's values. So
@@ -13,7 +14,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::{SVector, Vector2};
+use nalgebra::SVector;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -22,23 +23,26 @@ use crate::error::{Error, Result};
 use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
 use crate::metrics::LaneMetrics;
-use crate::plant::{rk4_lanes, Arm2, FullState, State};
+use crate::plant::{rk4_lanes, FullState, LaneArm, State};
 use crate::scenario::Scenario;
 use crate::simulate::{completed, divergence, rng_for_seed, RunResult, CANCEL_CHECK_WORK};
 
-/// Where every lane's model comes from: one per step along the reference, or one fixed.
+/// Where every lane's model comes from: one per step along the reference, one fixed, or none
+/// (a law without a model).
 #[derive(Clone, Copy)]
-pub(crate) enum LaneModels<'a> {
-    Reference(&'a [PreparedModel<2, 2>]),
-    Fixed(&'a PreparedModel<2, 2>),
+pub(crate) enum LaneModels<'a, const N: usize> {
+    Reference(&'a [PreparedModel<N, 2>]),
+    Fixed(&'a PreparedModel<N, 2>),
+    None,
 }
 
-impl LaneModels<'_> {
+impl<const N: usize> LaneModels<'_, N> {
     #[inline(always)]
-    fn at(&self, k: usize) -> &PreparedModel<2, 2> {
+    fn at(&self, k: usize) -> Option<&PreparedModel<N, 2>> {
         match self {
-            LaneModels::Reference(m) => &m[k],
-            LaneModels::Fixed(m) => m,
+            LaneModels::Reference(m) => Some(&m[k]),
+            LaneModels::Fixed(m) => Some(m),
+            LaneModels::None => None,
         }
     }
 }
@@ -46,23 +50,24 @@ impl LaneModels<'_> {
 /// Whether the lane loop runs `scenario` for this controller, and with which models; `None`:
 /// the scalar loop (a configuration the lane step does not cover, a recorded run, friction, a
 /// plant change, a model the controller makes itself).
-pub(crate) fn lane_models<'a>(
-    controller: &'a Controller<Arm2, 2>,
+pub(crate) fn lane_models<'a, A: LaneArm<N>, const N: usize>(
+    controller: &'a Controller<A, N>,
     scenario: &Scenario,
-    reference: Option<&'a [PreparedModel<2, 2>]>,
+    reference: Option<&'a [PreparedModel<N, 2>]>,
     record: bool,
-) -> Option<LaneModels<'a>> {
+) -> Option<LaneModels<'a, N>> {
+    let plan = controller.lane_plan()?;
     let plain = !record
-        && controller.lane_plan().is_some()
-        && scenario.friction::<2>().is_none()
-        && matches!(scenario.plant_after::<Arm2, 2, 2>(), Ok(None));
+        && scenario.friction::<N>().is_none()
+        && matches!(scenario.plant_after::<A, N, 2>(), Ok(None));
     if !plain {
         return None;
     }
-    match (reference, controller.models().fixed()) {
-        (Some(m), _) => Some(LaneModels::Reference(m)),
-        (None, Some(m)) => Some(LaneModels::Fixed(m)),
-        (None, None) => None,
+    match (plan.uses_model(), reference, controller.models().fixed()) {
+        (false, _, _) => Some(LaneModels::None),
+        (true, Some(m), _) => Some(LaneModels::Reference(m)),
+        (true, None, Some(m)) => Some(LaneModels::Fixed(m)),
+        (true, None, None) => None,
     }
 }
 
@@ -71,12 +76,12 @@ pub(crate) fn lane_models<'a>(
 /// than once per group of lanes (the reference's libm `sin_cos` were 18 % of the lane loop's
 /// instructions; BENCHMARKS.md, session 13). The same calls as the scalar loop makes, so the
 /// same bits.
-pub(crate) struct LaneTrack {
-    reference: Vec<State<2>>,
-    disturbance: Vec<SVector<f64, 2>>,
+pub(crate) struct LaneTrack<const N: usize> {
+    reference: Vec<State<N>>,
+    disturbance: Vec<SVector<f64, N>>,
 }
 
-impl LaneTrack {
+impl<const N: usize> LaneTrack<N> {
     /// The track of `scenario`; `Error::Cancelled` once `cancel` is set (checked every 4096
     /// steps: a track of the longest scenario takes seconds).
     pub(crate) fn new(scenario: &Scenario, cancel: &AtomicBool) -> Result<Self> {
@@ -89,11 +94,11 @@ impl LaneTrack {
             if k % 4096 == 0 && cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
             }
-            track.reference.push(scenario.reference_at::<2>(k));
+            track.reference.push(scenario.reference_at::<N>(k));
             if k < n {
                 track
                     .disturbance
-                    .push(scenario.deterministic_disturbance::<2>(k));
+                    .push(scenario.deterministic_disturbance::<N>(k));
             }
         }
         Ok(track)
@@ -102,7 +107,7 @@ impl LaneTrack {
 
 /// Entry `i` of the first `lanes` seeds' values, one per lane (zero beyond).
 #[inline(always)]
-fn pack<L: Lane>(values: &[[f64; 2]; 8], i: usize, lanes: usize) -> L {
+fn pack<L: Lane, const N: usize>(values: &[[f64; N]; 8], i: usize, lanes: usize) -> L {
     let mut a = L::splat(0.0).to_array();
     for (v, seed) in a.as_mut().iter_mut().zip(values).take(lanes) {
         *v = seed[i];
@@ -112,12 +117,12 @@ fn pack<L: Lane>(values: &[[f64; 2]; 8], i: usize, lanes: usize) -> L {
 
 /// The lane loop of up to `L::LANES` seeds (a [`LaneTask`]; seeds beyond the lane count are
 /// not run: the caller groups them).
-pub(crate) struct LaneRun<'a> {
-    pub controller: &'a Controller<Arm2, 2>,
+pub(crate) struct LaneRun<'a, A: LaneArm<N>, const N: usize> {
+    pub controller: &'a Controller<A, N>,
     pub scenario: &'a Scenario,
-    pub plant: &'a Arm2,
-    pub models: LaneModels<'a>,
-    pub track: &'a LaneTrack,
+    pub plant: &'a A,
+    pub models: LaneModels<'a, N>,
+    pub track: &'a LaneTrack<N>,
     pub seeds: &'a [u64],
     pub cancel: &'a AtomicBool,
 }
@@ -143,7 +148,7 @@ fn live_lanes<L: Lane>(rows: &[Row]) -> L::Mask {
 /// The lanes whose next state leaves the divergence bound or is not finite (`divergence`'s
 /// test, lane by lane).
 #[inline(always)]
-fn diverged<L: Lane>(next: &[[L; 2]; 2], bound: f64) -> L::Mask {
+fn diverged<L: Lane, const N: usize>(next: &[[L; N]; 2], bound: f64) -> L::Mask {
     let bound = L::splat(bound);
     let mut out = !L::splat(0.0).eq(L::splat(0.0));
     for v in next.iter().flatten() {
@@ -152,7 +157,7 @@ fn diverged<L: Lane>(next: &[[L; 2]; 2], bound: f64) -> L::Mask {
     out
 }
 
-impl LaneTask for LaneRun<'_> {
+impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
     /// Each seed's row (`None`: recompute it on the scalar path), and whether the batch was
     /// cancelled.
     type Output = (Vec<Option<RunResult>>, bool);
@@ -175,19 +180,19 @@ impl LaneTask for LaneRun<'_> {
                 end: None,
             })
             .collect();
-        let mut metrics = LaneMetrics::<L, 2>::new();
+        let mut metrics = LaneMetrics::<L, N>::new();
         let mut live = live_lanes::<L>(&rows);
         let normal = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
-        let s0: FullState<2, 2> = sc.initial(plant);
-        let mut s: [[L; 2]; 2] =
+        let s0: FullState<N, 2> = sc.initial(plant);
+        let mut s: [[L; N]; 2] =
             std::array::from_fn(|b| std::array::from_fn(|i| L::splat(s0[(i, b)])));
         let track = self.track;
         let mut r = track.reference[0];
         let (n_steps, ts) = (sc.n_steps(), sc.ts);
         let check_every = (CANCEL_CHECK_WORK / sc.work_per_step()).clamp(1.0, 4096.0) as usize;
         let mut countdown = check_every;
-        let lane = |v: &[L; 2], j: usize| {
-            Vector2::new(v[0].to_array().as_ref()[j], v[1].to_array().as_ref()[j])
+        let lane = |v: &[L; N], j: usize| -> SVector<f64, N> {
+            SVector::from_fn(|i, _| v[i].to_array().as_ref()[j])
         };
         for k in 0..n_steps {
             if !live.any() {
@@ -205,19 +210,28 @@ impl LaneTask for LaneRun<'_> {
             let mut measured = s;
             for (b, sigma) in [(0, sc.sensor_noise_q), (1, sc.sensor_noise_dq)] {
                 if sigma > 0.0 {
-                    let mut draws = [[0.0; 2]; 8];
+                    let mut draws = [[0.0; N]; 8];
                     // A row that ended draws no more (its stream is its own).
                     for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
                         if row.end.is_none() {
-                            *d = [sigma * normal(&mut row.rng), sigma * normal(&mut row.rng)];
+                            for v in d.iter_mut() {
+                                *v = sigma * normal(&mut row.rng);
+                            }
                         }
                     }
                     for (i, v) in measured[b].iter_mut().enumerate() {
-                        *v = *v + pack::<L>(&draws, i, lanes);
+                        *v = *v + pack::<L, N>(&draws, i, lanes);
                     }
                 }
             }
-            let out = plan.step(self.models.at(k), &measured, &r, &r_next, &mut mem);
+            let out = plan.step(
+                ctrl.plant(),
+                self.models.at(k),
+                &measured,
+                &r,
+                &r_next,
+                &mut mem,
+            );
             if (out.failed & live).any() {
                 let refused = out.failed.bitmask();
                 for (j, row) in rows.iter_mut().enumerate() {
@@ -230,9 +244,9 @@ impl LaneTask for LaneRun<'_> {
             // tau + d, d the deterministic disturbance plus each seed's torque noise (the
             // scalar loop's `d += noise`, then `tau + d`).
             let d_fixed = track.disturbance[k];
-            let mut u = [L::splat(d_fixed[0]), L::splat(d_fixed[1])];
+            let mut u: [L; N] = std::array::from_fn(|i| L::splat(d_fixed[i]));
             if sc.torque_noise_sigma > 0.0 {
-                let mut draws = [[0.0; 2]; 8];
+                let mut draws = [[0.0; N]; 8];
                 for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
                     if row.end.is_none() {
                         for v in d.iter_mut() {
@@ -241,13 +255,13 @@ impl LaneTask for LaneRun<'_> {
                     }
                 }
                 for (i, v) in u.iter_mut().enumerate() {
-                    *v = *v + pack::<L>(&draws, i, lanes);
+                    *v = *v + pack::<L, N>(&draws, i, lanes);
                 }
             }
             for (v, t) in u.iter_mut().zip(&out.tau) {
                 *v = *t + *v;
             }
-            let next = rk4_lanes::<Arm2, L, PlantTrig, 2>(plant, &s, &u, ts, sc.substeps);
+            let next = rk4_lanes::<A, L, PlantTrig, N>(plant, &s, &u, ts, sc.substeps);
             let settled = k as f64 * ts >= sc.settling_time - 1e-12;
             // The lane mask only picks the candidates; the scalar loop's `divergence` decides
             // and words the row's end.
@@ -256,7 +270,7 @@ impl LaneTask for LaneRun<'_> {
                 let gone = gone.bitmask();
                 for (j, row) in rows.iter_mut().enumerate() {
                     if gone & (1 << j) != 0 {
-                        let next_j = FullState::<2, 2>::from_columns(&[
+                        let next_j = FullState::<N, 2>::from_columns(&[
                             lane(&next[0], j),
                             lane(&next[1], j),
                         ]);
@@ -267,9 +281,10 @@ impl LaneTask for LaneRun<'_> {
                 }
                 live = live_lanes::<L>(&rows);
             }
-            let e = [s[0][0] - L::splat(r.q[0]), s[0][1] - L::splat(r.q[1])];
+            let e: [L; N] = std::array::from_fn(|i| s[0][i] - L::splat(r.q[i]));
             metrics.push(live, &e, &out.tau, settled);
-            if settled {
+            // A law without a model makes no estimate (its error stays NaN, as `run_loop`'s).
+            if settled && plan.uses_model() {
                 // The lumped disturbance the step's estimate stood for (as `run_loop`).
                 let y = plan.measure(&next);
                 let mut error = y;

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::lane_loop::{lane_models, LaneModels, LaneRun, LaneTrack};
 use crate::lanes::{run_on, Path};
 use crate::linear::{Dims, Discretize};
-use crate::plant::{Arm2, Plant};
+use crate::plant::{Arm2, LaneArm, Plant};
 use crate::scenario::Scenario;
 use crate::simulate::{
     prepare_cancellable, run_cancellable, thread_pool, ReferenceModels, RunResult,
@@ -99,35 +99,37 @@ where
         .map(|p| if p.available() { p } else { Path::Scalar })
         .filter(|p| seeds.len() >= p.lanes() * pool.current_num_threads());
     if let Some(path) = lanes {
-        let arm = (controller as &dyn Any).downcast_ref::<Controller<Arm2, 2, 2>>();
-        let arm_plant = (&plant as &dyn Any).downcast_ref::<Arm2>();
-        let arm_models = (&models as &dyn Any).downcast_ref::<ReferenceModels<2, 2>>();
-        if let (Some(c), Some(p), Some(m)) = (arm, arm_plant, arm_models) {
-            if let Some(lane_models) =
-                lane_models(c, scenario, m.as_deref().map(Vec::as_slice), record)
-            {
-                let _ = control.path.set(Some(path));
-                let rows = in_lanes(c, scenario, p, lane_models, seeds, path, &pool, control)?;
-                // A seed whose controller refused a step in its lane: its row from the scalar
-                // loop, which reports the refusal (it has the error's message).
-                let rerun = |(&seed, row): (&u64, Option<RunResult>)| match row {
-                    Some(row) => Ok(row),
-                    None => {
-                        let row = run_cancellable::<Arm2, 2, 2>(
-                            c,
-                            scenario,
-                            p,
-                            m,
-                            seed,
-                            record,
-                            &control.cancel,
-                        );
-                        control.done.fetch_add(1, Ordering::Relaxed);
-                        row
-                    }
-                };
-                return pool.install(|| seeds.par_iter().zip(rows).map(rerun).collect());
-            }
+        let batch = Batch {
+            controller,
+            scenario,
+            plant: &plant,
+            models: &models,
+            seeds,
+            record,
+            pool: &pool,
+            control,
+        };
+        if let Some(rows) = batch.in_lanes(path) {
+            let rows = rows?;
+            // A seed whose controller refused a step in its lane: its row from the scalar
+            // loop, which reports the refusal (it has the error's message).
+            let rerun = |(&seed, row): (&u64, Option<RunResult>)| match row {
+                Some(row) => Ok(row),
+                None => {
+                    let row = run_cancellable(
+                        controller,
+                        scenario,
+                        &plant,
+                        &models,
+                        seed,
+                        record,
+                        &control.cancel,
+                    );
+                    control.done.fetch_add(1, Ordering::Relaxed);
+                    row
+                }
+            };
+            return pool.install(|| seeds.par_iter().zip(rows).map(rerun).collect());
         }
     }
     let _ = control.path.set(None);
@@ -150,13 +152,57 @@ where
     pool.install(|| seeds.par_iter().with_min_len(1).map(one).collect())
 }
 
+/// A batch of `monte_carlo_on`, prepared: what the lane loop needs to take it.
+struct Batch<'a, P, const N: usize, const K: usize> {
+    controller: &'a Controller<P, N, K>,
+    scenario: &'a Scenario,
+    plant: &'a P,
+    models: &'a ReferenceModels<N, K>,
+    seeds: &'a [u64],
+    record: bool,
+    pool: &'a rayon::ThreadPool,
+    control: &'a BatchControl,
+}
+
+impl<P: Plant<N, K> + 'static, const N: usize, const K: usize> Batch<'_, P, N, K> {
+    /// Every seed's row from the lane loop on `path` (`None` rows: refused in a lane), or
+    /// `None` if the lane loop does not cover the batch. The arms with a lane form
+    /// (`LaneArm`), one line each.
+    fn in_lanes(&self, path: Path) -> Option<Result<Vec<Option<RunResult>>>> {
+        self.on_arm::<Arm2, 2>(path)
+    }
+
+    /// [`in_lanes`](Self::in_lanes) if the plant is an `A`.
+    fn on_arm<A: LaneArm<M> + 'static, const M: usize>(
+        &self,
+        path: Path,
+    ) -> Option<Result<Vec<Option<RunResult>>>> {
+        let c = (self.controller as &dyn Any).downcast_ref::<Controller<A, M, 2>>()?;
+        let plant = (self.plant as &dyn Any).downcast_ref::<A>()?;
+        let models = (self.models as &dyn Any).downcast_ref::<ReferenceModels<M, 2>>()?;
+        let reference = models.as_deref().map(Vec::as_slice);
+        let lane_models = lane_models(c, self.scenario, reference, self.record)?;
+        let _ = self.control.path.set(Some(path));
+        Some(in_lanes(
+            c,
+            self.scenario,
+            plant,
+            lane_models,
+            self.seeds,
+            path,
+            self.pool,
+            self.control,
+        ))
+    }
+}
+
 /// The lane loop over `seeds`, `path`'s lane count at a time, on `pool`.
 #[allow(clippy::too_many_arguments)]
-fn in_lanes(
-    controller: &Controller<Arm2, 2>,
+fn in_lanes<A: LaneArm<N>, const N: usize>(
+    controller: &Controller<A, N>,
     scenario: &Scenario,
-    plant: &Arm2,
-    models: LaneModels<'_>,
+    plant: &A,
+    models: LaneModels<'_, N>,
     seeds: &[u64],
     path: Path,
     pool: &rayon::ThreadPool,
@@ -218,10 +264,11 @@ mod tests {
 
     /// Every path (one seed at a time, and the lane loop on the scalar twin, AVX2 and AVX-512
     /// where the CPU has them) gives each seed's `simulate` row bit for bit: the laws with a
-    /// lane form on models along the reference and on a fixed model, with sensor and torque
-    /// noise, and with a bound that some seeds leave (their rows end there, at different
-    /// steps, their neighbours' do not). The lane loop's own rows are compared too (so the
-    /// test fails if a batch silently ran one seed at a time).
+    /// lane form on models along the reference and on a fixed model, and the computed-torque
+    /// law (no model; clipped by a `tau_max`), with sensor and torque noise, a true plant
+    /// heavier than the controller's, and with a bound that some seeds leave (their rows end
+    /// there, at different steps, their neighbours' do not). The lane loop's own rows are
+    /// compared too (so the test fails if a batch silently ran one seed at a time).
     #[test]
     fn every_path_gives_each_seeds_simulate_row() {
         let set = |key: &str, value: serde_json::Value| (key.to_string(), value);
@@ -236,6 +283,10 @@ mod tests {
             ControllerConfig::stable(Method::Ditsmpc)
                 .with_overrides(&fixed)
                 .unwrap(),
+            ControllerConfig::stable(Method::Ctc),
+            ControllerConfig::stable(Method::Ctc)
+                .with_overrides(&[set("tau_max", serde_json::json!([40.0, 8.0]))])
+                .unwrap(),
         ];
         let noisy = |bound: f64| {
             let mut sc = scenario();
@@ -244,6 +295,7 @@ mod tests {
             sc.torque_noise_sigma = 5.0;
             sc.divergence_bound = bound;
             sc.settling_time = 1.0;
+            sc.plant_scale.insert("q01".into(), 1.1);
             sc.substeps = 2;
             // The shared track's disturbances (lane_loop::LaneTrack): constant and sinusoidal.
             sc.constant_disturbance = Some(vec![0.5, -0.25]);

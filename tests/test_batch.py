@@ -133,7 +133,7 @@ def _runs(path):
 LANE_PATHS = [p for p in ("scalar", "sse2", "avx2", "avx512") if _runs(p)]
 
 
-@pytest.mark.parametrize("method, sigma, bound", [("ditsmc", 30.0, 2.5), ("aditsmc", 100.0, 2.0), ("ditsmpc", 150.0, 2.0)])
+@pytest.mark.parametrize("method, sigma, bound", [("ditsmc", 30.0, 2.5), ("aditsmc", 100.0, 2.0), ("ditsmpc", 150.0, 2.0), ("ctc", 100.0, 2.0)])
 def test_every_lane_path_gives_the_rows_of_one_seed_at_a_time(method, sigma, bound):
     c = Controller.stable(method)
     # Noise and a bound such that some seeds diverge inside their lane group (their rows end

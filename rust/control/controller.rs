@@ -93,6 +93,68 @@ fn vector_or<const N: usize>(v: &Option<Vec<f64>>, default: f64) -> SVector<f64,
         .map_or(SVector::repeat(default), |v| SVector::from_column_slice(v))
 }
 
+/// The accessors and the lane plan: no discretization needed (the lane loop is generic over
+/// the arm without one).
+impl<P: Plant<N, K>, const N: usize, const K: usize> Controller<P, N, K> {
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    pub fn law(&self) -> &AnyLaw<N> {
+        &self.law
+    }
+
+    pub fn models(&self) -> &ModelSource<N, K> {
+        &self.models
+    }
+
+    pub fn memory(&self) -> &Memory<N, K> {
+        &self.memory
+    }
+
+    /// The constrained QP stage, for tests and benchmarks.
+    pub fn constrained_stage(&self) -> Option<&QpCell<N>> {
+        match self.extra.as_deref() {
+            Some(ExtraLimits::Qp(q, _)) => Some(q),
+            _ => None,
+        }
+    }
+
+    /// Clears the memory: back to the state right after construction.
+    pub fn reset(&mut self) {
+        if let Some(q) = self.constrained_stage() {
+            q.lock().forget();
+        }
+        self.memory.f_prev = vector_or(&self.config.shared.f_init, 0.0);
+        self.memory.estimator.reset(&self.config.shared);
+        self.memory.law = self.law.initial_state();
+        self.memory.steps = 0;
+        self.memory.last_tau = None;
+        self.memory.model_point = None;
+        self.memory.model = None;
+    }
+
+    /// The plan of this controller's step over lanes, several seeds at once (issue 18,
+    /// `lane_step.rs`), starting from its present memory; `None` when its configuration is
+    /// not covered there.
+    pub fn lane_plan(&self) -> Option<LanePlan<'_, N, K>> {
+        LanePlan::new(
+            &self.law,
+            self.uses_model,
+            self.surface,
+            &self.config.shared,
+            self.models.output(),
+            self.tau_max,
+            self.extra.is_none() && !self.model_init,
+            &self.memory,
+        )
+    }
+}
+
 impl<P: Plant<N, K>, const N: usize, const K: usize> Controller<P, N, K>
 where
     Dims<N, K>: Discretize<N, K>,
@@ -187,26 +249,6 @@ where
         Ok(c)
     }
 
-    pub fn config(&self) -> &ControllerConfig {
-        &self.config
-    }
-
-    pub fn plant(&self) -> &P {
-        &self.plant
-    }
-
-    pub fn law(&self) -> &AnyLaw<N> {
-        &self.law
-    }
-
-    pub fn models(&self) -> &ModelSource<N, K> {
-        &self.models
-    }
-
-    pub fn memory(&self) -> &Memory<N, K> {
-        &self.memory
-    }
-
     /// The user's `(A, B)` of `from_model`, column-major.
     pub fn user_model(&self) -> Option<&(Vec<f64>, Vec<f64>)> {
         self.user_model.as_ref()
@@ -229,34 +271,12 @@ where
         })
     }
 
-    /// The constrained QP stage, for tests and benchmarks.
-    pub fn constrained_stage(&self) -> Option<&QpCell<N>> {
-        match self.extra.as_deref() {
-            Some(ExtraLimits::Qp(q, _)) => Some(q),
-            _ => None,
-        }
-    }
-
     /// The rate limit, if one is set.
     fn dtau_max(&self) -> Option<&SVector<f64, N>> {
         match self.extra.as_deref() {
             Some(ExtraLimits::Rate(d)) | Some(ExtraLimits::Qp(_, Some(d))) => Some(d),
             _ => None,
         }
-    }
-
-    /// Clears the memory: back to the state right after construction.
-    pub fn reset(&mut self) {
-        if let Some(q) = self.constrained_stage() {
-            q.lock().forget();
-        }
-        self.memory.f_prev = vector_or(&self.config.shared.f_init, 0.0);
-        self.memory.estimator.reset(&self.config.shared);
-        self.memory.law = self.law.initial_state();
-        self.memory.steps = 0;
-        self.memory.last_tau = None;
-        self.memory.model_point = None;
-        self.memory.model = None;
     }
 
     /// The model at the equilibrium of `q`, as `model = "reference"` uses it.
@@ -375,21 +395,6 @@ where
         };
         commit_estimator(&mut self.memory.estimator, &next, model);
         Ok(self.commit(next))
-    }
-
-    /// The plan of this controller's step over lanes, several seeds at once (issue 18,
-    /// `lane_step.rs`), starting from its present memory; `None` when its configuration is
-    /// not covered there.
-    pub fn lane_plan(&self) -> Option<LanePlan<'_, N, K>> {
-        LanePlan::new(
-            &self.law,
-            self.surface,
-            &self.config.shared,
-            self.models.output(),
-            self.tau_max,
-            self.uses_model && self.extra.is_none() && !self.model_init,
-            &self.memory,
-        )
     }
 
     /// The law's step on `model`, reading the memory without changing it: the output and the

@@ -10,14 +10,17 @@
 //! which here marks the lane as failed and leaves its memory as it was, without touching its
 //! neighbours.
 //!
-//! Covered: the output `y = q + kappa q'`, the delay estimate (with `d_init` a constant, not
-//! `"model"`), the laws with a lane form (`Law::HAS_LANES`: DITSMC, ADITSMC, DITSMPC),
-//! `tau_max` clipping, a model fixed or along the reference (one for every lane), the
-//! surface's `pow` from [`SurfacePow`](crate::lanes::SurfacePow) (the lane kernel's, as on the scalar path). Anything else (`model = "measured"`, another
-//! output matrix or estimator, `dtau_max`, the constrained QP, a law without a lane form or
-//! with a memory of its own) has no plan ([`Controller::lane_plan`] is `None`): such a batch
-//! keeps the scalar path. A non-finite reference or a model prepared for another law refuses
-//! every lane, as the scalar step refuses it.
+//! Covered: the output `y = q + kappa q'`, the laws with a lane form (`Law::HAS_LANES`:
+//! DITSMC, ADITSMC, DITSMPC on the sliding surface, with the delay estimate (`d_init` a
+//! constant, not `"model"`) and a model fixed or along the reference, one for every lane; the
+//! computed-torque law, which uses no model, through the controller's plant's
+//! `LaneArm::inverse_dynamics_lanes`), `tau_max` clipping, the surface's `pow` from
+//! [`SurfacePow`](crate::lanes::SurfacePow) (the lane kernel's, as on the scalar path).
+//! Anything else (`model = "measured"`, another output matrix or estimator, `dtau_max`, the
+//! constrained QP, a law without a lane form or with a memory of its own) has no plan
+//! ([`Controller::lane_plan`] is `None`): such a batch keeps the scalar path. A non-finite
+//! reference, a model prepared for another law or none for a law that uses one refuses every
+//! lane, as the scalar step refuses it.
 
 use std::marker::PhantomData;
 
@@ -30,12 +33,15 @@ use super::law::{mat_vec_lanes, AnyLaw, LaneInput};
 use super::surface::SurfaceParams;
 use crate::lanes::{Lane, SurfacePow};
 use crate::linear::{OutputMap, PreparedModel};
-use crate::plant::State;
+use crate::plant::{LaneArm, State};
 
 /// What every lane's step shares: the controller's law and parameters.
 #[derive(Debug, Clone)]
 pub struct LanePlan<'a, const N: usize, const K: usize> {
     law: &'a AnyLaw<N>,
+    /// Whether the law steps on a model (the surface, the estimate); without one, `h` is the
+    /// output error and the memory does not move (`Controller::advance_without_model`).
+    uses_model: bool,
     surface: SurfaceParams,
     lambda1: f64,
     lambda2: f64,
@@ -86,9 +92,11 @@ fn mask<L: Lane>(ok: bool) -> L::Mask {
 impl<'a, const N: usize, const K: usize> LanePlan<'a, N, K> {
     /// The plan of a controller with these parts (`Controller::lane_plan`); `None` when its
     /// configuration is not covered (module comment). `plain` is the controller's own part
-    /// of the test: a law with a model, no extra limits, no `d_init = "model"` step to come.
+    /// of the test: no extra limits, no `d_init = "model"` step to come.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn new(
         law: &'a AnyLaw<N>,
+        uses_model: bool,
         surface: SurfaceParams,
         shared: &SharedConfig,
         output: &OutputMap<N, K>,
@@ -97,11 +105,10 @@ impl<'a, const N: usize, const K: usize> LanePlan<'a, N, K> {
         memory: &Memory<N, K>,
     ) -> Option<Self> {
         // `measured` linearizes each seed at its own state: no model for the whole batch.
-        let covered = plain
-            && shared.model != ModelMode::Measured
-            && law.has_lanes()
+        let model_covered = shared.model != ModelMode::Measured
             && shared.estimator == EstimatorKind::Delay
             && !matches!(shared.d_init, Some(DInit::Model));
+        let covered = plain && law.has_lanes() && (model_covered || !uses_model);
         let OutputMap::Lead {
             kappa,
             position,
@@ -112,6 +119,7 @@ impl<'a, const N: usize, const K: usize> LanePlan<'a, N, K> {
         };
         covered.then(|| LanePlan {
             law,
+            uses_model,
             surface,
             lambda1: shared.lambda1,
             lambda2: shared.lambda2,
@@ -130,6 +138,11 @@ impl<'a, const N: usize, const K: usize> LanePlan<'a, N, K> {
 }
 
 impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
+    /// Whether the law steps on a model ([`step`](Self::step) needs one).
+    pub fn uses_model(&self) -> bool {
+        self.uses_model
+    }
+
     /// Every lane's memory as the controller's is now.
     pub fn memory<L: Lane>(&self) -> LaneMemory<L, N> {
         let (f_prev, current, predicted) = &self.start;
@@ -154,27 +167,43 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         splat(&(r.q + r.dq * self.kappa))
     }
 
-    /// `Controller::step_with_model` of every lane: the state `s` (block `j` of lane `k` is
-    /// `s[j]` in lane `k`), the reference samples `r`, `r_next` and the `model` all lanes
-    /// share. The memory of the lanes that did not fail moves on.
+    /// `Controller::step_with_model` (for a law without a model, `Controller::step`) of every
+    /// lane: the state `s` (block `j` of lane `k` is `s[j]` in lane `k`), the reference
+    /// samples `r`, `r_next`, the `model` all lanes share and the controller's plant `arm`.
+    /// The memory of the lanes that did not fail moves on.
     #[inline(always)]
-    pub fn step<L: Lane>(
+    pub fn step<L: Lane, A: LaneArm<N>>(
         &self,
-        model: &PreparedModel<N, K>,
+        arm: &A,
+        model: Option<&PreparedModel<N, K>>,
         s: &[[L; N]; K],
         r: &State<N>,
         r_next: &State<N>,
         mem: &mut LaneMemory<L, N>,
     ) -> LaneOutput<L, N> {
         // A lane with a non-finite state is refused, and every lane for a non-finite
-        // reference. `step_with_model` does not test its inputs, but refuses the same steps:
-        // a non-finite entry reaches `rhs` and so every joint's raw torque (`(CB)^-1 rhs`).
+        // reference. The scalar step does not test its inputs, but refuses the same steps: a
+        // non-finite entry reaches `rhs` and so every joint's raw torque (`(CB)^-1 rhs`), or,
+        // without a model, the output error it checks.
         let mut finite = mask::<L>(r.is_finite() && r_next.is_finite());
         for block in s {
             for v in block {
                 finite = finite & v.is_finite();
             }
         }
+        if !self.uses_model {
+            return self.step_without_model(arm, s, r, r_next, finite);
+        }
+        let Some(model) = model else {
+            // A law on a model without one: every lane refused (`AnyLaw::torque`).
+            let nan = [L::splat(f64::NAN); N];
+            return LaneOutput {
+                tau: nan,
+                h: nan,
+                e: nan,
+                failed: mask::<L>(true),
+            };
+        };
         let m = &model.output;
         let y = self.measure(s);
         let (y_r, y_r_next) = (self.reference::<L>(r), self.reference::<L>(r_next));
@@ -204,10 +233,14 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
             rhs,
             innovation,
             cb_inv: &model.cb_inv,
+            q: s[self.position],
+            dq: s[self.velocity],
+            r,
+            r_next,
         };
         let raw = self
             .law
-            .torque_lanes(&input, &model.law)
+            .torque_lanes(&input, Some(&model.law), arm)
             .unwrap_or([L::splat(f64::NAN); N]);
         // The torque limit (`Controller::limit`): a clipped joint keeps `F(t-1)`.
         let mut tau = raw;
@@ -242,6 +275,53 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         };
         LaneOutput { tau, h, e, failed }
     }
+
+    /// `Controller::advance_without_model` of every lane: `h` is the output error, the raw
+    /// torque is clipped to `tau_max` (no integral to hold) and the memory does not move. A
+    /// lane is refused where the torque or the output error is not finite (`finite` the
+    /// lanes whose inputs are).
+    #[inline(always)]
+    fn step_without_model<L: Lane, A: LaneArm<N>>(
+        &self,
+        arm: &A,
+        s: &[[L; N]; K],
+        r: &State<N>,
+        r_next: &State<N>,
+        mut finite: L::Mask,
+    ) -> LaneOutput<L, N> {
+        let y = self.measure(s);
+        let y_r = self.reference::<L>(r);
+        let e: [L; N] = std::array::from_fn(|i| y[i] - y_r[i]);
+        let zero = [L::splat(0.0); N];
+        let cb_inv = nalgebra::SMatrix::zeros();
+        let input = LaneInput {
+            h: e,
+            rhs: zero,
+            innovation: zero,
+            cb_inv: &cb_inv,
+            q: s[self.position],
+            dq: s[self.velocity],
+            r,
+            r_next,
+        };
+        let raw = self
+            .law
+            .torque_lanes(&input, None, arm)
+            .unwrap_or([L::splat(f64::NAN); N]);
+        let mut tau = raw;
+        for i in 0..N {
+            finite = finite & raw[i].is_finite() & e[i].is_finite();
+            let bound = L::splat(self.tau_max[i]);
+            let over = raw[i].abs().gt(bound);
+            tau[i] = L::select(over, bound.copysign(raw[i]), raw[i]);
+        }
+        LaneOutput {
+            tau,
+            h: e,
+            e,
+            failed: !finite,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -257,12 +337,25 @@ mod tests {
     use crate::plant::{Arm2, State};
     use crate::{Controller, PreparedModel};
 
-    /// One step's inputs: the reference samples, the model, each seed's state `[q, q']`.
+    /// One step's inputs: the reference samples, the model (none for a law without one),
+    /// each seed's state `[q, q']`.
     struct Step {
         r: State<2>,
         r_next: State<2>,
-        model: PreparedModel<2, 2>,
+        model: Option<PreparedModel<2, 2>>,
         states: Vec<Matrix2<f64>>,
+    }
+
+    /// `Controller::step_with_model`, or `Controller::step` for a law without a model.
+    fn scalar_step(
+        c: &mut Controller<Arm2, 2>,
+        s: &Matrix2<f64>,
+        st: &Step,
+    ) -> crate::Result<crate::StepOutput<2>> {
+        match &st.model {
+            Some(m) => c.step_with_model(s, &st.r, &st.r_next, m),
+            None => c.step(s, &st.r, &st.r_next),
+        }
     }
 
     /// Per step, per seed: the bits of `(tau, h, e)`, or `None` for a refused step.
@@ -297,7 +390,12 @@ mod tests {
                 if k == bad_reference {
                     r_next.dq[1] = f64::NAN;
                 }
-                let model = c.reference_model(&r.q).expect("a model at the reference");
+                let model = c
+                    .config()
+                    .law
+                    .method()
+                    .uses_model()
+                    .then(|| c.reference_model(&r.q).expect("a model at the reference"));
                 let states = (0..seeds)
                     .map(|j| {
                         if (j, k) == bad[0] {
@@ -337,7 +435,7 @@ mod tests {
                     .iter_mut()
                     .zip(&st.states)
                     .map(|(c, s)| {
-                        c.step_with_model(s, &st.r, &st.r_next, &st.model)
+                        scalar_step(c, s, st)
                             .ok()
                             .map(|o| bits(o.tau.into(), o.h.into(), o.e.into()))
                     })
@@ -370,7 +468,8 @@ mod tests {
                         L::from_array(a)
                     };
                     let s = [[entry(0, 0), entry(0, 1)], [entry(1, 0), entry(1, 1)]];
-                    let o = plan.step(&st.model, &s, &st.r, &st.r_next, &mut mem);
+                    let (arm, model) = (self.c.plant(), st.model.as_ref());
+                    let o = plan.step(arm, model, &s, &st.r, &st.r_next, &mut mem);
                     let lane = |v: &[L; 2], k: usize| v.map(|x| x.to_array().as_ref()[k]);
                     let failed = o.failed.bitmask();
                     for k in 0..L::LANES.min(seeds - first) {
@@ -395,7 +494,12 @@ mod tests {
     fn every_lane_is_its_seeds_scalar_step_bit_for_bit() {
         let set = |key: &str, value: Value| (key.to_string(), value);
         let mut configs = Vec::new();
-        for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+        for method in [
+            Method::Ditsmc,
+            Method::Aditsmc,
+            Method::Ditsmpc,
+            Method::Ctc,
+        ] {
             configs.push(ControllerConfig::stable(method));
             configs.push(ControllerConfig::paper(method));
             let limited = [set("tau_max", serde_json::json!([3.0, 1.5]))];
@@ -425,8 +529,7 @@ mod tests {
             if warm {
                 // Three steps first: the plan starts from a memory with a prediction in it.
                 for st in &inputs(&c, 1, 3, [(9, 9); 3], 99) {
-                    c.step_with_model(&st.states[0], &st.r, &st.r_next, &st.model)
-                        .unwrap();
+                    scalar_step(&mut c, &st.states[0], st).unwrap();
                 }
             }
             let steps = inputs(&c, 11, 60, [(4, 23), (9, 0), (2, 31)], 40);
@@ -504,7 +607,10 @@ mod tests {
             Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ctc))
                 .unwrap()
                 .lane_plan()
-                .is_none()
+                .is_some()
         );
+        assert!(with(Method::Ctc, "dtau_max", serde_json::json!([1.0, 1.0]))
+            .lane_plan()
+            .is_none());
     }
 }

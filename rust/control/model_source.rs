@@ -47,6 +47,21 @@ pub fn locate(err: Error, name: &str) -> Error {
     }
 }
 
+/// The accessors (no discretization needed: the lane loop reads them).
+impl<const N: usize, const K: usize> ModelSource<N, K> {
+    pub fn fixed(&self) -> Option<&PreparedModel<N, K>> {
+        self.fixed.as_ref()
+    }
+
+    pub fn mode(&self) -> ModelMode {
+        self.mode
+    }
+
+    pub fn output(&self) -> &OutputMap<N, K> {
+        &self.output
+    }
+}
+
 impl<const N: usize, const K: usize> ModelSource<N, K>
 where
     Dims<N, K>: Discretize<N, K>,
@@ -80,18 +95,6 @@ where
     /// Fixes the model to one the user brings (`from_model`).
     pub fn fix(&mut self, model: PreparedModel<N, K>) {
         self.fixed = Some(model);
-    }
-
-    pub fn fixed(&self) -> Option<&PreparedModel<N, K>> {
-        self.fixed.as_ref()
-    }
-
-    pub fn mode(&self) -> ModelMode {
-        self.mode
-    }
-
-    pub fn output(&self) -> &OutputMap<N, K> {
-        &self.output
     }
 
     /// The model linearized at `point`.

@@ -8,7 +8,7 @@ use super::{mat_vec_lanes, sign, sign_lanes, LaneInput, Law, LawInput, LawParams
 use crate::control::config::SharedConfig;
 use crate::error::{check_non_negative, Result};
 use crate::lanes::Lane;
-use crate::plant::Plant;
+use crate::plant::{LaneArm, Plant};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,7 +70,12 @@ impl<const N: usize> Law<N> for Aditsmc<N> {
 
     /// [`torque`](Law::torque), the same operations in each lane.
     #[inline(always)]
-    fn torque_lanes<L: Lane>(&self, input: &LaneInput<'_, L, N>, _prepared: &()) -> [L; N] {
+    fn torque_lanes<L: Lane, A: LaneArm<N>>(
+        &self,
+        input: &LaneInput<'_, L, N>,
+        _prepared: &(),
+        _arm: &A,
+    ) -> [L; N] {
         let gain = L::splat(self.ts * self.varsigma);
         let (h, rhs) = (&input.h, &input.rhs);
         let v: [L; N] = std::array::from_fn(|i| rhs[i] - gain * h[i].abs() * sign_lanes(h[i]));

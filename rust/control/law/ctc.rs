@@ -9,10 +9,11 @@
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use super::{Law, LawInput, LawParams};
+use super::{LaneInput, Law, LawInput, LawParams};
 use crate::control::config::SharedConfig;
 use crate::error::{check_positive, Result};
-use crate::plant::Plant;
+use crate::lanes::{Lane, PlantTrig};
+use crate::plant::{LaneArm, Plant};
 
 /// A gain per joint, or one for every joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -111,5 +112,28 @@ impl<const N: usize> Law<N> for Ctc<N> {
         let ddq =
             ddq_r + self.kd.component_mul(&(r.dq - s.dq)) + self.kp.component_mul(&(r.q - s.q));
         (plant.inverse_dynamics(&s.q, &s.dq, &ddq), ())
+    }
+
+    const HAS_LANES: bool = true;
+
+    /// `torque` of every lane: the reference acceleration is the same for every lane, the PD
+    /// correction and the inverse dynamics (`LaneArm::inverse_dynamics_lanes`, the plant's
+    /// sines and cosines) lane by lane, in `torque`'s order.
+    #[inline(always)]
+    fn torque_lanes<L: Lane, A: LaneArm<N>>(
+        &self,
+        input: &LaneInput<'_, L, N>,
+        _prepared: &(),
+        arm: &A,
+    ) -> [L; N] {
+        let r = input.r;
+        let ddq_r = (input.r_next.dq - r.dq) / self.ts;
+        let mut ddq = [L::splat(0.0); N];
+        for (i, v) in ddq.iter_mut().enumerate() {
+            let damping = L::splat(self.kd[i]) * (L::splat(r.dq[i]) - input.dq[i]);
+            let stiffness = L::splat(self.kp[i]) * (L::splat(r.q[i]) - input.q[i]);
+            *v = (L::splat(ddq_r[i]) + damping) + stiffness;
+        }
+        arm.inverse_dynamics_lanes::<L, PlantTrig>(input.q, input.dq, ddq)
     }
 }

@@ -8,7 +8,7 @@ use super::{mat_vec_lanes, sign, sign_lanes, LaneInput, Law, LawInput, LawParams
 use crate::control::config::SharedConfig;
 use crate::error::{check_non_negative, Result};
 use crate::lanes::Lane;
-use crate::plant::Plant;
+use crate::plant::{LaneArm, Plant};
 
 /// The switching term of DITSMC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -106,7 +106,12 @@ impl<const N: usize> Law<N> for Ditsmc<N> {
 
     /// [`torque`](Law::torque), the same operations in each lane.
     #[inline(always)]
-    fn torque_lanes<L: Lane>(&self, input: &LaneInput<'_, L, N>, _prepared: &()) -> [L; N] {
+    fn torque_lanes<L: Lane, A: LaneArm<N>>(
+        &self,
+        input: &LaneInput<'_, L, N>,
+        _prepared: &(),
+        _arm: &A,
+    ) -> [L; N] {
         let p = &self.params;
         let (h, rhs) = (&input.h, &input.rhs);
         let v: [L; N] = match p.switching {

@@ -12,7 +12,7 @@ use super::{mat_vec_lanes, LaneInput, Law, LawInput, LawParams, ALL_SHARED};
 use crate::control::config::SharedConfig;
 use crate::error::{check_non_negative, Error, Result};
 use crate::lanes::Lane;
-use crate::plant::Plant;
+use crate::plant::{LaneArm, Plant};
 
 /// Largest prediction horizon `N` accepted. The horizon's eigendecomposition costs `O(N^3)`:
 /// 0.6 s at `N = 1000`, about 10 minutes at `N = 10000`, so larger values are refused instead of
@@ -185,10 +185,11 @@ impl<const N: usize> Law<N> for Ditsmpc<N> {
 
     /// [`torque`](Law::torque), the same operations in each lane.
     #[inline(always)]
-    fn torque_lanes<L: Lane>(
+    fn torque_lanes<L: Lane, A: LaneArm<N>>(
         &self,
         input: &LaneInput<'_, L, N>,
         gains: &PredictiveGains<N>,
+        _arm: &A,
     ) -> [L; N] {
         let equivalent = mat_vec_lanes(input.cb_inv, &input.rhs);
         let surface = mat_vec_lanes(&gains.k_h, &input.h);

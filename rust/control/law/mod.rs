@@ -23,7 +23,7 @@ use super::config::{ControllerConfig, SharedConfig};
 use crate::error::{Error, Result};
 use crate::lanes::Lane;
 use crate::linear::PreparedModel;
-use crate::plant::{FullState, Plant, State};
+use crate::plant::{FullState, LaneArm, Plant, State};
 
 pub use aditsmc::AditsmcParams;
 pub use constrained::{QpReport, QpSolver};
@@ -70,13 +70,19 @@ pub fn mat_vec_lanes<L: Lane, const N: usize>(m: &SMatrix<f64, N, N>, x: &[L; N]
 }
 
 /// What a law's lane torque sees ([`Law::torque_lanes`]): [`LawInput`]'s vectors for
-/// several seeds at once, one lane per seed, and the `(CB)^-1` they share.
+/// several seeds at once, one lane per seed, and what they share: the `(CB)^-1` and the
+/// reference samples.
 #[derive(Clone, Copy)]
 pub struct LaneInput<'a, L: Lane, const N: usize> {
     pub h: [L; N],
     pub rhs: [L; N],
     pub innovation: [L; N],
     pub cb_inv: &'a SMatrix<f64, N, N>,
+    /// The link state `(q, q')` of every lane (`Plant::link` of the measured state).
+    pub q: [L; N],
+    pub dq: [L; N],
+    pub r: &'a State<N>,
+    pub r_next: &'a State<N>,
 }
 
 /// Every shared keyword (the fields of `SharedConfig`), for laws that read them all.
@@ -171,19 +177,20 @@ pub trait Law<const N: usize>: Clone + std::fmt::Debug + PartialEq + Send + Sync
     fn diagnostics(&self, _prepared: &Self::Prepared) -> Vec<(&'static str, SMatrix<f64, N, N>)> {
         Vec::new()
     }
-    /// Whether the law has a lane form ([`torque_lanes`](Self::torque_lanes)): a torque on the
-    /// sliding surface whose every operation acts lane by lane (issue 18), for a law without a
-    /// memory of its own (`State` of size zero: `AnyLaw::has_lanes` checks it). A law without
-    /// one keeps a batch of seeds on the scalar path.
+    /// Whether the law has a lane form ([`torque_lanes`](Self::torque_lanes)): a torque whose
+    /// every operation acts lane by lane (issue 18), for a law without a memory of its own
+    /// (`State` of size zero: `AnyLaw::has_lanes` checks it). A law without one keeps a batch
+    /// of seeds on the scalar path.
     const HAS_LANES: bool = false;
     /// The raw torque of every lane, each lane the bits of [`torque`](Self::torque) on its
     /// seed. Called only when `HAS_LANES`; the default (NaN, which fails every lane) is never
     /// a result.
     #[inline(always)]
-    fn torque_lanes<L: Lane>(
+    fn torque_lanes<L: Lane, A: LaneArm<N>>(
         &self,
         _input: &LaneInput<'_, L, N>,
         _prepared: &Self::Prepared,
+        _arm: &A,
     ) -> [L; N] {
         [L::splat(f64::NAN); N]
     }
@@ -353,17 +360,31 @@ macro_rules! laws {
                     && std::mem::size_of::<<$module::$law<N> as Law<N>>::State>() == 0,)* }
             }
 
-            /// The raw torque of every lane ([`Law::torque_lanes`]); `None` for a law without a
-            /// lane form or a model prepared for another law.
+            /// The raw torque of every lane ([`Law::torque_lanes`]) with the controller's plant
+            /// `arm`; `None` for a law without a lane form, a model prepared for another law or
+            /// no model for a law that uses one (`torque`'s refusals).
             #[inline(always)]
-            pub fn torque_lanes<L: Lane>(
+            pub fn torque_lanes<L: Lane, A: LaneArm<N>>(
                 &self,
                 input: &LaneInput<'_, L, N>,
-                data: &LawData<N>,
+                data: Option<&LawData<N>>,
+                arm: &A,
             ) -> Option<[L; N]> {
-                match (self, data) {
-                    $((AnyLaw::$variant(l), LawData::$variant(d))
-                        if <$module::$law<N> as Law<N>>::HAS_LANES => Some(l.torque_lanes(input, d)),)*
+                match self {
+                    $(AnyLaw::$variant(l) if <$module::$law<N> as Law<N>>::HAS_LANES => {
+                        let unused;
+                        let d = match data {
+                            #[allow(irrefutable_let_patterns)]
+                            Some(LawData::$variant(d)) => d,
+                            None if !<$module::$law<N> as Law<N>>::USES_MODEL => {
+                                unused = Default::default();
+                                &unused
+                            }
+                            #[allow(unreachable_patterns)]
+                            _ => return None,
+                        };
+                        Some(l.torque_lanes(input, d, arm))
+                    })*
                     _ => None,
                 }
             }
