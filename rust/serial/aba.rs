@@ -6,20 +6,19 @@
 
 use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
+use super::lanes::{kinematics_lanes, solve_dynamics};
 use super::model::SerialArm;
-use crate::error::{Error, Result};
+use super::rnea::to_array;
+use super::rnea_derivatives::not_positive_definite;
+use crate::error::Result;
+use crate::lanes::PlantTrig;
 
 impl<const N: usize> SerialArm<N> {
     /// The Cholesky factor of `M(q)`; an error if `M` is not numerically positive definite
     /// (non-finite or astronomically large inputs).
     pub fn mass_cholesky(&self, q: &SVector<f64, N>) -> Result<Cholesky<f64, Const<N>>> {
         let m = self.mass_matrix(q);
-        Cholesky::new(m).ok_or_else(|| {
-            Error::parameter(
-                "q",
-                "the mass matrix is not positive definite at this q (non-finite input?)",
-            )
-        })
+        Cholesky::new(m).ok_or_else(not_positive_definite)
     }
 
     /// `q''` for the applied joint torque `tau` (N m or N).
@@ -29,7 +28,13 @@ impl<const N: usize> SerialArm<N> {
         dq: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> Result<SVector<f64, N>> {
-        Ok(self.forward_dynamics_world(q, dq, tau)?.2)
+        let dq = to_array(dq);
+        let k = kinematics_lanes::<f64, PlantTrig, N>(self, &to_array(q), &dq);
+        let (ddq, _, ok) = solve_dynamics(self, &k, &dq, &to_array(tau));
+        if !ok {
+            return Err(not_positive_definite());
+        }
+        Ok(SVector::from(ddq))
     }
 
     /// `M(q)^-1`.

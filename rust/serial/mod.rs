@@ -15,6 +15,7 @@ pub mod coriolis;
 mod crba;
 pub mod derivatives;
 pub mod dh;
+mod lanes;
 pub mod model;
 pub mod plant;
 pub mod rnea;

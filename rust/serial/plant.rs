@@ -18,8 +18,10 @@ use nalgebra::{SMatrix, SVector};
 use std::collections::BTreeMap;
 
 use super::model::{SerialArm, SerialChain};
+use super::rnea::to_array;
 use crate::error::{check_positive, Error, Result};
-use crate::plant::{AccelJacobian, RigidArm, State};
+use crate::lanes::PlantTrig;
+use crate::plant::{AccelJacobian, LaneArm, RigidArm, State};
 
 impl<const N: usize> serde::Serialize for SerialArm<N> {
     fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
@@ -155,11 +157,33 @@ impl<const N: usize> RigidArm<N> for SerialArm<N> {
         self.scaled_chain(scale)?.try_into_static::<N>()
     }
 
-    /// `q''` with friction and armature (one RNEA bias pass and a Cholesky solve of the CRBA's
-    /// `M`); NaN where `M` is not positive definite.
+    /// `q''` with friction and armature (one world-frame pass for `M` and the bias, a Cholesky
+    /// solve); NaN where `M` is not positive definite: [`LaneArm::acceleration_lanes`] in one
+    /// lane with [`PlantTrig`] (the lane loop's bits).
     #[inline]
     fn acceleration(&self, s: &State<N>, tau: &SVector<f64, N>) -> SVector<f64, N> {
-        self.forward_dynamics(&s.q, &s.dq, tau)
-            .unwrap_or_else(|_| SVector::repeat(f64::NAN))
+        SVector::from(self.acceleration_lanes::<f64, PlantTrig>(
+            to_array(&s.q),
+            to_array(&s.dq),
+            to_array(tau),
+        ))
+    }
+
+    /// `M q'' + C q' + G` (armature in `M`, no friction) by one world-frame RNEA pass:
+    /// [`LaneArm::inverse_dynamics_lanes`] in one lane with [`PlantTrig`]. The same values as
+    /// the product of the three matrices within rounding (tested in `lanes.rs`), without the
+    /// dual-number Coriolis matrix.
+    #[inline]
+    fn inverse_dynamics(
+        &self,
+        q: &SVector<f64, N>,
+        dq: &SVector<f64, N>,
+        ddq: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        SVector::from(self.inverse_dynamics_lanes::<f64, PlantTrig>(
+            to_array(q),
+            to_array(dq),
+            to_array(ddq),
+        ))
     }
 }

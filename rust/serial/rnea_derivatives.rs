@@ -31,10 +31,19 @@
 
 use nalgebra::{Cholesky, Const, Matrix3, SMatrix, SVector, Vector3, Vector6};
 
+use super::lanes::{kinematics_lanes, solve_dynamics, BodyL, KinematicsL};
 use super::model::SerialArm;
-use super::rnea::{friction, joint_xform, subspace};
-use super::spatial::{Inertia, Xform, M3, V3};
+use super::rnea::to_array;
 use crate::error::{Error, Result};
+use crate::lanes::PlantTrig;
+
+/// The error of a mass matrix that is not positive definite.
+pub(crate) fn not_positive_definite() -> Error {
+    Error::parameter(
+        "q",
+        "the mass matrix is not positive definite at this q (non-finite input?)",
+    )
+}
 
 #[inline]
 fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
@@ -70,11 +79,6 @@ fn cross_f(a: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
     stack(&(aw.cross(&n) + av.cross(&ff)), &aw.cross(&ff))
 }
 
-#[inline]
-fn v3(v: &V3<f64>) -> Vector3<f64> {
-    Vector3::new(v.0[0], v.0[1], v.0[2])
-}
-
 /// A spatial inertia in nalgebra form: mass, first moment `h`, rotational inertia `j` about the
 /// origin.
 #[derive(Clone, Copy)]
@@ -85,13 +89,6 @@ struct Body {
 }
 
 impl Body {
-    fn from(i: &Inertia<f64>) -> Self {
-        Self {
-            m: i.m,
-            h: v3(&i.h),
-            j: Matrix3::from_fn(|r, c| i.ibar.0[r][c]),
-        }
-    }
     /// `I x` for a motion `x`.
     #[inline]
     fn mul(&self, x: &Vector6<f64>) -> Vector6<f64> {
@@ -100,12 +97,6 @@ impl Body {
             &(self.j * w + self.h.cross(&v)),
             &(v * self.m - self.h.cross(&w)),
         )
-    }
-    #[inline]
-    fn add(&mut self, o: &Self) {
-        self.m += o.m;
-        self.h += o.h;
-        self.j += o.j;
     }
 }
 
@@ -167,52 +158,32 @@ pub(crate) struct Kinematics<const N: usize> {
 }
 
 impl<const N: usize> SerialArm<N> {
+    /// The world-frame kinematics: the `f64` instance of the lane form (`lanes.rs`, sines and
+    /// cosines from `PlantTrig`), in nalgebra form for the derivatives.
     fn kinematics(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> Kinematics<N> {
-        let zero_body = Body {
-            m: 0.0,
-            h: Vector3::zeros(),
-            j: Matrix3::zeros(),
+        self.kinematics_of(&kinematics_lanes::<f64, PlantTrig, N>(
+            self,
+            &to_array(q),
+            &to_array(dq),
+        ))
+    }
+
+    /// The nalgebra form of the lane kinematics of one lane.
+    fn kinematics_of(&self, k: &KinematicsL<f64, N>) -> Kinematics<N> {
+        let body = |b: &BodyL<f64>| Body {
+            m: b.m,
+            h: Vector3::from(b.h),
+            j: Matrix3::from_fn(|r, c| b.j[r][c]),
         };
-        let mut k = Kinematics {
-            s: [Vector6::zeros(); N],
-            v: [Vector6::zeros(); N],
-            a0: [Vector6::zeros(); N],
-            body: [zero_body; N],
-            p: [Vector6::zeros(); N],
-            ic: [zero_body; N],
+        Kinematics {
+            s: k.s.map(Vector6::from),
+            v: k.v.map(Vector6::from),
+            a0: k.a0.map(Vector6::from),
+            body: k.body.each_ref().map(body),
+            p: k.p.map(Vector6::from),
+            ic: k.ic.each_ref().map(body),
             base: stack(&Vector3::zeros(), &(-self.gravity)),
-        };
-        // Body-to-world rotation and the body origin in the world.
-        let mut rot = Matrix3::<f64>::identity();
-        let mut pos = Vector3::<f64>::zeros();
-        for i in 0..N {
-            let j = &self.joints[i];
-            let x = joint_xform(j, q[i]);
-            pos += rot * v3(&x.r);
-            rot *= Matrix3::from_fn(|r, c| x.e.0[c][r]);
-            let sl = subspace(j, 1.0);
-            let w = rot * v3(&sl.w);
-            k.s[i] = stack(&w, &(rot * v3(&sl.v) + pos.cross(&w)));
-            let (vp, ap) = if i == 0 {
-                (Vector6::zeros(), k.base)
-            } else {
-                (k.v[i - 1], k.a0[i - 1])
-            };
-            k.v[i] = vp + k.s[i] * dq[i];
-            k.a0[i] = ap + cross_m(&k.v[i], &k.s[i]) * dq[i];
-            let world = Xform {
-                e: M3::lift(&rot.transpose()),
-                r: V3::lift(&pos),
-            };
-            k.body[i] = Body::from(&j.inertia.to_parent(&world));
-            k.p[i] = k.body[i].mul(&k.v[i]);
         }
-        k.ic = k.body;
-        for i in (1..N).rev() {
-            let c = k.ic[i];
-            k.ic[i - 1].add(&c);
-        }
-        k
     }
 
     /// The derivatives at `q''` from the kinematics.
@@ -295,49 +266,24 @@ impl<const N: usize> SerialArm<N> {
         self.derivatives_from(&self.kinematics(q, dq), dq, ddq)
     }
 
-    /// `M(q)` (armature included) and the bias torques `C q' + G + friction` from the
-    /// world-frame kinematics: `M_ij = S_i . Ic_j S_j` for `i <= j`, bias `S_i . F0_i`.
-    fn mass_and_bias(
-        &self,
-        k: &Kinematics<N>,
-        dq: &SVector<f64, N>,
-    ) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
-        let mut m = SMatrix::<f64, N, N>::zeros();
-        let mut bias = SVector::<f64, N>::zeros();
-        let mut f0 = Vector6::<f64>::zeros();
-        for j in (0..N).rev() {
-            let ics = k.ic[j].mul(&k.s[j]);
-            for i in 0..=j {
-                let mij = k.s[i].dot(&ics);
-                m[(i, j)] = mij;
-                m[(j, i)] = mij;
-            }
-            let jd = &self.joints[j];
-            m[(j, j)] += jd.armature;
-            f0 += k.body[j].mul(&k.a0[j]) + cross_f(&k.v[j], &k.p[j]);
-            bias[j] = k.s[j].dot(&f0) + friction(jd, dq[j], self.coulomb_velocity);
-        }
-        (m, bias)
-    }
-
     /// `q''` for `tau` and the Cholesky factor of `M` it was solved with, from one world-frame
-    /// pass (one sine and cosine per joint for both `M` and the bias).
+    /// pass (one sine and cosine per joint for both `M` and the bias): the `f64` instance of the
+    /// lane form (`lanes.rs`: nalgebra's Cholesky operation for operation, tested there).
     pub(crate) fn forward_dynamics_world(
         &self,
         q: &SVector<f64, N>,
         dq: &SVector<f64, N>,
         tau: &SVector<f64, N>,
     ) -> Result<(Kinematics<N>, Cholesky<f64, Const<N>>, SVector<f64, N>)> {
-        let k = self.kinematics(q, dq);
-        let (m, bias) = self.mass_and_bias(&k, dq);
-        let chol = Cholesky::new(m).ok_or_else(|| {
-            Error::parameter(
-                "q",
-                "the mass matrix is not positive definite at this q (non-finite input?)",
-            )
-        })?;
-        let ddq = chol.solve(&(tau - bias));
-        Ok((k, chol, ddq))
+        let dq_a = to_array(dq);
+        let kl = kinematics_lanes::<f64, PlantTrig, N>(self, &to_array(q), &dq_a);
+        let (ddq, l, ok) = solve_dynamics(self, &kl, &dq_a, &to_array(tau));
+        if !ok {
+            return Err(not_positive_definite());
+        }
+        let chol =
+            Cholesky::pack_dirty(SMatrix::from_fn(|r, c| if r >= c { l[r][c] } else { 0.0 }));
+        Ok((self.kinematics_of(&kl), chol, SVector::from(ddq)))
     }
 
     /// From one world-frame pass: the Cholesky factor of `M(q)` (armature included), `q''` for

@@ -10,8 +10,26 @@ use nalgebra::{Matrix3, Vector3};
 use num_dual::DualNum;
 
 /// A real scalar the algorithms can run on: `f64` or a forward-mode dual number over `f64`.
-pub trait Real: DualNum<f64> + Copy {}
-impl<T: DualNum<f64> + Copy> Real for T {}
+pub trait Real: DualNum<f64> + Copy {
+    /// `(sin, cos)` of a joint angle: [`PlantTrig`](crate::lanes::PlantTrig) for `f64` (one
+    /// source for the plant, its models and `M`, `C`, `G`, the lane loop's included: issue 18),
+    /// the dual numbers' own (libm's, with their derivatives) for a dual number.
+    fn joint_sin_cos(self) -> (Self, Self);
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn joint_sin_cos(self) -> (f64, f64) {
+        <crate::lanes::PlantTrig as crate::lanes::TrigSource>::sin_cos(self)
+    }
+}
+
+impl<const N: usize> Real for num_dual::DualSVec64<N> {
+    #[inline]
+    fn joint_sin_cos(self) -> (Self, Self) {
+        self.sin_cos()
+    }
+}
 
 /// A 3-vector of `T`.
 #[derive(Clone, Copy, Debug)]
@@ -318,7 +336,7 @@ impl<T: Real> Inertia<T> {
 /// `Rot(axis, angle)^T` for a unit axis (Rodrigues): `c I - s [a]x + (1 - c) a a^T`.
 #[inline]
 pub fn rot_t<T: Real>(a: &Vector3<f64>, angle: T) -> M3<T> {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = angle.joint_sin_cos();
     let one_c = T::from(1.0) - c;
     let mut out = [[T::from(0.0); 3]; 3];
     for (i, row) in out.iter_mut().enumerate() {
