@@ -3,12 +3,15 @@
 //! numbers (their test reference), the Coriolis matrix; the zero-order hold of
 //! its 14-state linearization, structured (rust/linear/structured.rs) and general (the
 //! exponential of the 21 x 21 augmented matrix), at `Ts = 0.01` s and at `Ts = 0.001` s; and
+//! the forward and inverse dynamics of 1024 Panda states in lanes on each path
+//! (`serial_lanes`, `LaneArm`: divide by 1024 for the time per lane);
 //! one controller step of each law re-linearized at the measured state (the stable preset with
 //! `model="measured"`: Jacobians, ZOH of the 14-state model, `(CB)^-1`, the law's gains); one
 //! closed-loop step (the law on a fixed model and an RK4 step of the arm).
 use criterion::{criterion_group, criterion_main, Criterion};
 use ditsmpc::config::{ControllerConfig, Method, ModelMode};
-use ditsmpc::plant::Plant;
+use ditsmpc::lanes::{run_on, Lane, LaneTask, Path, PlantTrig};
+use ditsmpc::plant::{LaneArm, Plant};
 use ditsmpc::serial::{robots, SerialArm};
 use ditsmpc::{zoh, Controller, Dims, Discretize, FullState, State};
 use nalgebra::{SMatrix, SVector};
@@ -142,9 +145,86 @@ fn panda_closed_loop_step(c: &mut Criterion) {
     g.finish();
 }
 
+/// The Panda's forward dynamics (`LaneArm::acceleration_lanes`, `PlantTrig`) of 1024 states
+/// on each path the CPU has (`serial_lanes/acceleration_1024/{scalar, sse2, avx2, avx512}`), and
+/// the inverse dynamics likewise; divide the median by 1024 for the time per lane.
+struct Lanes<'a> {
+    arm: &'a SerialArm<7>,
+    rows: &'a [[[f64; 7]; 3]],
+    inverse: bool,
+}
+
+impl LaneTask for Lanes<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn run<L: Lane>(self) -> f64 {
+        let mut acc = L::splat(0.0);
+        for group in self.rows.chunks_exact(L::LANES) {
+            let mut x = [[L::splat(0.0); 7]; 3];
+            for (b, xb) in x.iter_mut().enumerate() {
+                for (i, v) in xb.iter_mut().enumerate() {
+                    let mut a = L::splat(0.0).to_array();
+                    for (lane, row) in a.as_mut().iter_mut().zip(group) {
+                        *lane = row[b][i];
+                    }
+                    *v = L::from_array(a);
+                }
+            }
+            let y = if self.inverse {
+                self.arm
+                    .inverse_dynamics_lanes::<L, PlantTrig>(x[0], x[1], x[2])
+            } else {
+                self.arm
+                    .acceleration_lanes::<L, PlantTrig>(x[0], x[1], x[2])
+            };
+            for v in y {
+                acc = acc + v;
+            }
+        }
+        acc.to_array().as_ref().iter().sum()
+    }
+}
+
+fn serial_lanes(c: &mut Criterion) {
+    let arm = robots::panda().unwrap().try_into_static::<7>().unwrap();
+    let q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let rows: Vec<[[f64; 7]; 3]> = (0..1024)
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            [
+                std::array::from_fn(|i| q0[i] + 0.3 * (t + i as f64).sin()),
+                std::array::from_fn(|i| 0.5 * (t + i as f64).cos()),
+                std::array::from_fn(|i| 5.0 * (2.0 * t + i as f64).sin()),
+            ]
+        })
+        .collect();
+    let mut g = c.benchmark_group("serial_lanes");
+    for inverse in [false, true] {
+        let name = if inverse {
+            "inverse_dynamics_1024"
+        } else {
+            "acceleration_1024"
+        };
+        for path in Path::ALL.into_iter().filter(|p| p.available()) {
+            g.bench_function(format!("{name}/{}", path.name()), |b| {
+                b.iter(|| {
+                    let task = Lanes {
+                        arm: &arm,
+                        rows: black_box(&rows),
+                        inverse,
+                    };
+                    run_on(path, task)
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     serial,
+    serial_lanes,
     panda_controller_step,
     panda_closed_loop_step
 );
