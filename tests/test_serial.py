@@ -165,10 +165,14 @@ def test_coriolis_skew_and_christoffel(pair):
         assert np.max(np.abs(s + s.T)) <= TOL * np.max(np.abs(s)), name
 
 
-def test_energy_of_an_unforced_frictionless_panda_over_10_s():
+def test_energy_of_an_unforced_frictionless_panda_over_4_s():
     # RK4 is fourth order: the energy drift over a fixed horizon is O(h^4). With h = 1 ms over
-    # 10 s the drift normalised by the run's largest kinetic energy must stay below 1e-5, and
-    # halving h must divide it by about 2^4 = 16 (accepted: 8 to 32).
+    # 4 s the drift normalised by the run's largest kinetic energy must stay below 1e-5, and
+    # halving h must divide it by about 2^4 = 16 (accepted: 8 to 32; measured 14.5). Not 10 s:
+    # past about 5 s the unforced Panda's motion is chaotic enough that the largest drift
+    # depends on rounding (a 1e-15 rad change of q1(0) moved the 10 s ratio between 5.2 and
+    # 14.8, issue 18's change of the joint sines moved it from inside the window to 5.2); up
+    # to 4 s it does not (the same ratio to 4 digits for changes up to 1e-12 rad).
     arm = robots.panda()
     s0 = np.array([0.3, -0.5, 0.2, -1.8, 0.1, 1.2, 0.4] + [0.5] * 7)
     tau = np.zeros(7)
@@ -176,7 +180,7 @@ def test_energy_of_an_unforced_frictionless_panda_over_10_s():
     def drift(h: float) -> float:
         # the largest |E(t) - E(0)| over the run, normalised by the largest kinetic energy
         s, e0, kmax, worst = s0.copy(), arm.energy(s0), 0.0, 0.0
-        for _ in range(int(round(10.0 / h))):
+        for _ in range(int(round(4.0 / h))):
             s = arm.step(s, tau, h)
             kmax = max(kmax, 0.5 * s[7:] @ arm.mass_matrix(s[:7]) @ s[7:])
             worst = max(worst, abs(arm.energy(s) - e0))
