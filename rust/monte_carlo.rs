@@ -16,6 +16,7 @@ use crate::lanes::{run_on, Path};
 use crate::linear::{Dims, Discretize};
 use crate::plant::{Arm2, LaneArm, Plant};
 use crate::scenario::Scenario;
+use crate::serial::SerialArm;
 use crate::simulate::{
     prepare_cancellable, run_cancellable, thread_pool, ReferenceModels, RunResult,
 };
@@ -170,6 +171,7 @@ impl<P: Plant<N, K> + 'static, const N: usize, const K: usize> Batch<'_, P, N, K
     /// (`LaneArm`), one line each.
     fn in_lanes(&self, path: Path) -> Option<Result<Vec<Option<RunResult>>>> {
         self.on_arm::<Arm2, 2>(path)
+            .or_else(|| self.on_arm::<SerialArm<N>, N>(path))
     }
 
     /// [`in_lanes`](Self::in_lanes) if the plant is an `A`.
@@ -375,6 +377,105 @@ mod tests {
             diverged > 5 && diverged < 4 * seeds.len(),
             "{diverged} of the runs with the tight bound diverged"
         );
+    }
+
+    /// `batch`'s rows on every lane path (and one seed at a time) are each seed's `simulate`
+    /// row, by their full `Debug` text, and the lane loop took the batch.
+    fn rows_are_simulates<P: Plant<N, 2> + 'static, const N: usize>(
+        c: &Controller<P, N>,
+        sc: &Scenario,
+        seeds: &[u64],
+    ) -> usize
+    where
+        Dims<N, 2>: Discretize<N, 2>,
+    {
+        let expected: Vec<String> = seeds
+            .iter()
+            .map(|&seed| format!("{:?}", crate::simulate(c, sc, seed, false).unwrap()))
+            .collect();
+        let paths = [None, Some(Path::Scalar)].into_iter().chain(
+            crate::lanes::testing::vector_paths_here("serial batch")
+                .into_iter()
+                .map(Some),
+        );
+        for path in paths {
+            let control = BatchControl::default();
+            let rows = monte_carlo_on(c, sc, seeds, Some(1), false, &control, path).unwrap();
+            let got: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
+            assert_eq!(got, expected, "{:?} on {path:?}", c.config().law.method());
+            assert_eq!(control.path.get(), Some(&path), "the lane loop took it");
+        }
+        expected
+            .iter()
+            .filter(|r| r.contains("success: true"))
+            .count()
+    }
+
+    /// Serial arms take the lane loop (`SerialArm<N>: LaneArm<N>`): every path gives each
+    /// seed's `simulate` row bit for bit for the Panda (bare, and with friction and armature)
+    /// and a 3-joint planar arm, under the three laws with a lane form that track it
+    /// (DITSMPC and DITSMC on models along the reference, DITSMPC on a fixed model, and the
+    /// computed-torque law), with sensor and torque noise and a true plant 10 % heavier.
+    #[test]
+    fn serial_arms_in_lanes_give_each_seeds_simulate_row() {
+        use crate::scenario::{Reference, Sinusoid};
+        use crate::serial::{robots, SerialChain};
+        fn batch<const N: usize>(chain: SerialChain, offset: [f64; N]) -> usize
+        where
+            Dims<N, 2>: Discretize<N, 2>,
+        {
+            let arm = chain.try_into_static::<N>().unwrap();
+            let reference = Reference::Sinusoids {
+                offset: offset.to_vec(),
+                terms: (0..N)
+                    .map(|i| {
+                        vec![Sinusoid {
+                            amplitude: 0.2,
+                            omega: 0.5 + 0.1 * i as f64,
+                            phase: 0.3 * i as f64,
+                        }]
+                    })
+                    .collect(),
+            };
+            let mut sc = Scenario::from_json(&format!(
+                r#"{{"reference": {}, "duration": 1.0, "torque_noise_sigma": 0.5, "settling_time": 0.3}}"#,
+                serde_json::to_string(&reference).unwrap()
+            ))
+            .unwrap();
+            sc.sensor_noise_q = 1e-4;
+            sc.plant_scale.insert("mass".into(), 1.1);
+            let fixed = [
+                ("model".to_string(), serde_json::json!("fixed")),
+                ("q0".to_string(), serde_json::json!(offset.to_vec())),
+            ];
+            let configs = [
+                ControllerConfig::stable(Method::Ditsmpc),
+                ControllerConfig::stable(Method::Ditsmc),
+                ControllerConfig::stable(Method::Ditsmpc)
+                    .with_overrides(&fixed)
+                    .unwrap(),
+                ControllerConfig::stable(Method::Ctc),
+            ];
+            let seeds: Vec<u64> = (0..9).collect();
+            configs
+                .into_iter()
+                .map(|config| {
+                    let c = Controller::new(arm.clone(), config).unwrap();
+                    rows_are_simulates(&c, &sc, &seeds)
+                })
+                .sum()
+        }
+        let home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+        let mut rough = robots::panda().unwrap();
+        for (k, l) in rough.links.iter_mut().enumerate() {
+            l.armature = 0.1 * (k + 1) as f64;
+            l.viscous = 0.5;
+            l.coulomb = 0.3;
+        }
+        let succeeded = batch::<7>(robots::panda().unwrap(), home)
+            + batch::<7>(rough, home)
+            + batch::<3>(robots::planar(3).unwrap(), [0.3, -0.2, 0.4]);
+        assert!(succeeded > 60, "{succeeded} of 108 rows tracked to the end");
     }
 
     /// A batch the lane loop does not cover (`model = "measured"`) runs one seed at a time

@@ -190,3 +190,25 @@ def test_lanes_with_an_executor_and_a_store(tmp_path):
     with pytest.raises(ditsmpc.ParameterError, match="lanes"):
         monte_carlo(c, SC, 12, store=tmp_path / "t", progress=False, lanes="avx9")
     assert not (tmp_path / "t").exists()
+
+
+@pytest.mark.parametrize("method", ["ditsmc", "aditsmc", "ditsmpc", "ctc"])
+def test_a_serial_arm_batch_in_lanes_gives_the_rows_of_one_seed_at_a_time(method):
+    # Serial arms take the lane loop too (docs/SIMD.md, item 7): the Panda with joint friction
+    # and armature, a true plant 10 % heavier than the controller's, torque and sensor noise.
+    from ditsmpc import Scenario, Sinusoids, robots
+
+    arm = robots.panda()
+    home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+    sc = Scenario(Sinusoids([[(0.2, 0.5 + 0.1 * i, 0.3 * i)] for i in range(7)], offset=home), duration=2.0,
+                  torque_noise_sigma=0.5, sensor_noise_q=1e-4, settling_time=0.5, plant_scale={"mass": 1.1})
+    c = Controller.stable(method, plant=arm)
+    seeds = list(range(10))
+    off = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes="off")
+    assert off.lanes == "off"
+    assert off.success.sum() >= 5, off.message
+    for path in LANE_PATHS:
+        got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
+        assert got.lanes == path
+        for f in (*FIELDS, "estimate_error"):  # bit for bit, NaN included
+            assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
