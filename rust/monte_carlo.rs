@@ -379,13 +379,15 @@ mod tests {
         );
     }
 
-    /// `batch`'s rows on every lane path (and one seed at a time) are each seed's `simulate`
-    /// row, by their full `Debug` text, and the lane loop took the batch.
+    /// Each seed's `simulate` row, by its full `Debug` text, is its row from the lane loop
+    /// itself on every path (every row from a lane: none handed to the scalar path) and from
+    /// `monte_carlo_on`, which reports the lane path. Returns how many rows succeeded and
+    /// how many diverged.
     fn rows_are_simulates<P: Plant<N, 2> + 'static, const N: usize>(
         c: &Controller<P, N>,
         sc: &Scenario,
         seeds: &[u64],
-    ) -> usize
+    ) -> (usize, usize)
     where
         Dims<N, 2>: Discretize<N, 2>,
     {
@@ -393,34 +395,54 @@ mod tests {
             .iter()
             .map(|&seed| format!("{:?}", crate::simulate(c, sc, seed, false).unwrap()))
             .collect();
-        let paths = [None, Some(Path::Scalar)].into_iter().chain(
-            crate::lanes::testing::vector_paths_here("serial batch")
-                .into_iter()
-                .map(Some),
-        );
+        let (plant, models) = prepare_cancellable(c, sc, None, &AtomicBool::new(false)).unwrap();
+        let pool = thread_pool(Some(1)).unwrap();
+        let paths = [Path::Scalar]
+            .into_iter()
+            .chain(crate::lanes::testing::vector_paths_here("serial batch"));
         for path in paths {
             let control = BatchControl::default();
-            let rows = monte_carlo_on(c, sc, seeds, Some(1), false, &control, path).unwrap();
-            let got: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
-            assert_eq!(got, expected, "{:?} on {path:?}", c.config().law.method());
-            assert_eq!(control.path.get(), Some(&path), "the lane loop took it");
+            let batch = Batch {
+                controller: c,
+                scenario: sc,
+                plant: &plant,
+                models: &models,
+                seeds,
+                record: false,
+                pool: &pool,
+                control: &control,
+            };
+            let rows = batch.in_lanes(path).expect("the lane loop covers it");
+            let got: Vec<String> = rows
+                .unwrap()
+                .iter()
+                .map(|r| format!("{:?}", r.as_ref().expect("a lane row")))
+                .collect();
+            let law = c.config().law.method();
+            assert_eq!(got, expected, "lane loop, {law:?} on {path:?}");
+            for path in [None, Some(path)] {
+                let control = BatchControl::default();
+                let rows = monte_carlo_on(c, sc, seeds, Some(1), false, &control, path).unwrap();
+                let got: Vec<String> = rows.iter().map(|r| format!("{r:?}")).collect();
+                assert_eq!(got, expected, "{law:?} on {path:?}");
+                assert_eq!(control.path.get(), Some(&path), "the path taken");
+            }
         }
-        expected
-            .iter()
-            .filter(|r| r.contains("success: true"))
-            .count()
+        let count = |s: &str| expected.iter().filter(|r| r.contains(s)).count();
+        (count("success: true"), count("diverged at step"))
     }
 
     /// Serial arms take the lane loop (`SerialArm<N>: LaneArm<N>`): every path gives each
     /// seed's `simulate` row bit for bit for the Panda (bare, and with friction and armature)
-    /// and a 3-joint planar arm, under the three laws with a lane form that track it
-    /// (DITSMPC and DITSMC on models along the reference, DITSMPC on a fixed model, and the
-    /// computed-torque law), with sensor and torque noise and a true plant 10 % heavier.
+    /// and a 3-joint planar arm, under every law with a lane form (DITSMC, ADITSMC and DITSMPC
+    /// on models along the reference and on a fixed model, and the computed-torque law), with
+    /// sensor and torque noise, a true plant 10 % heavier, and, in a second scenario, a bound
+    /// that some seeds leave inside their lane groups.
     #[test]
     fn serial_arms_in_lanes_give_each_seeds_simulate_row() {
         use crate::scenario::{Reference, Sinusoid};
         use crate::serial::{robots, SerialChain};
-        fn batch<const N: usize>(chain: SerialChain, offset: [f64; N]) -> usize
+        fn batch<const N: usize>(chain: SerialChain, offset: [f64; N]) -> (usize, usize)
         where
             Dims<N, 2>: Discretize<N, 2>,
         {
@@ -444,26 +466,33 @@ mod tests {
             .unwrap();
             sc.sensor_noise_q = 1e-4;
             sc.plant_scale.insert("mass".into(), 1.1);
+            // A bound some seeds leave: the reference swings 0.2 rad about the offset.
+            let mut tight = sc.clone();
+            tight.torque_noise_sigma = 20.0;
+            tight.divergence_bound = offset.iter().fold(0.0, |m: f64, v| m.max(v.abs())) + 0.35;
             let fixed = [
                 ("model".to_string(), serde_json::json!("fixed")),
                 ("q0".to_string(), serde_json::json!(offset.to_vec())),
             ];
-            let configs = [
-                ControllerConfig::stable(Method::Ditsmpc),
-                ControllerConfig::stable(Method::Ditsmc),
-                ControllerConfig::stable(Method::Ditsmpc)
-                    .with_overrides(&fixed)
-                    .unwrap(),
-                ControllerConfig::stable(Method::Ctc),
-            ];
+            let mut configs = vec![ControllerConfig::stable(Method::Ctc)];
+            for method in [Method::Ditsmc, Method::Aditsmc, Method::Ditsmpc] {
+                configs.push(ControllerConfig::stable(method));
+                configs.push(
+                    ControllerConfig::stable(method)
+                        .with_overrides(&fixed)
+                        .unwrap(),
+                );
+            }
             let seeds: Vec<u64> = (0..9).collect();
-            configs
-                .into_iter()
-                .map(|config| {
-                    let c = Controller::new(arm.clone(), config).unwrap();
-                    rows_are_simulates(&c, &sc, &seeds)
-                })
-                .sum()
+            let mut counts = (0, 0);
+            for config in configs {
+                let c = Controller::new(arm.clone(), config).unwrap();
+                for sc in [&sc, &tight] {
+                    let (ok, gone) = rows_are_simulates(&c, sc, &seeds);
+                    counts = (counts.0 + ok, counts.1 + gone);
+                }
+            }
+            counts
         }
         let home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
         let mut rough = robots::panda().unwrap();
@@ -472,10 +501,19 @@ mod tests {
             l.viscous = 0.5;
             l.coulomb = 0.3;
         }
-        let succeeded = batch::<7>(robots::panda().unwrap(), home)
-            + batch::<7>(rough, home)
-            + batch::<3>(robots::planar(3).unwrap(), [0.3, -0.2, 0.4]);
-        assert!(succeeded > 60, "{succeeded} of 108 rows tracked to the end");
+        let runs = [
+            batch::<7>(robots::panda().unwrap(), home),
+            batch::<7>(rough, home),
+            batch::<3>(robots::planar(3).unwrap(), [0.3, -0.2, 0.4]),
+        ];
+        // Of 3 arms x 7 controllers x 2 scenarios x 9 seeds = 378 rows: most of the loose
+        // scenario's track to the end, some of the tight one's diverge inside lane groups.
+        let (ok, gone) = runs.iter().fold((0, 0), |a, r| (a.0 + r.0, a.1 + r.1));
+        assert!(ok > 150, "{ok} of 378 rows tracked to the end ({runs:?})");
+        assert!(
+            gone > 10 && gone < 189,
+            "{gone} of 378 rows diverged ({runs:?})"
+        );
     }
 
     /// A batch the lane loop does not cover (`model = "measured"`) runs one seed at a time

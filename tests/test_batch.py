@@ -194,8 +194,9 @@ def test_lanes_with_an_executor_and_a_store(tmp_path):
 
 @pytest.mark.parametrize("method", ["ditsmc", "aditsmc", "ditsmpc", "ctc"])
 def test_a_serial_arm_batch_in_lanes_gives_the_rows_of_one_seed_at_a_time(method):
-    # Serial arms take the lane loop too (docs/SIMD.md, item 7): the Panda with joint friction
-    # and armature, a true plant 10 % heavier than the controller's, torque and sensor noise.
+    # Serial arms take the lane loop too (docs/SIMD.md, item 7): the Panda (no joint friction;
+    # the Rust test rust/monte_carlo.rs adds friction and armature), a true plant 10 % heavier
+    # than the controller's, torque and sensor noise.
     from ditsmpc import Scenario, Sinusoids, robots
 
     arm = robots.panda()
@@ -210,5 +211,6 @@ def test_a_serial_arm_batch_in_lanes_gives_the_rows_of_one_seed_at_a_time(method
     for path in LANE_PATHS:
         got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
         assert got.lanes == path
+        assert_same(got, off)
         for f in (*FIELDS, "estimate_error"):  # bit for bit, NaN included
             assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
