@@ -1,8 +1,8 @@
 //! Forward dynamics `q'' = M^-1 (tau - C q' - G - friction)` by a Cholesky factorisation of `M`
 //! (stack storage; `M` is symmetric positive definite for every validated chain). `M` and the
-//! bias torques come from one world-frame pass (`rnea_derivatives.rs`: `M_ij = S_i . Ic S_j`,
-//! the bias from the same velocities), which costs less than a CRBA and an RNEA each computing
-//! its own transforms; the CRBA and the RNEA are its test references.
+//! bias torques come from one world-frame pass (`lanes.rs`, the `f64` instance of the lane
+//! form: `M_ij = S_i . Ic S_j`, the bias from the same velocities), which costs less than a CRBA
+//! and an RNEA each computing its own transforms; the CRBA and the RNEA are its test references.
 
 use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
