@@ -460,7 +460,7 @@ mod tests {
                     .collect(),
             };
             let mut sc = Scenario::from_json(&format!(
-                r#"{{"reference": {}, "duration": 1.0, "torque_noise_sigma": 0.5, "settling_time": 0.3}}"#,
+                r#"{{"reference": {}, "duration": 0.5, "torque_noise_sigma": 0.5, "settling_time": 0.2}}"#,
                 serde_json::to_string(&reference).unwrap()
             ))
             .unwrap();

@@ -499,6 +499,11 @@ where
     })
 }
 
+/// The stack of a batch's worker threads (bytes). A lane group of a 7-joint arm keeps its
+/// kinematics, forces and RK4 stages for 8 lanes on the stack: a debug build overflowed the
+/// 2 MiB default (`cargo test`, session 16); reserved, not committed, until touched.
+const WORKER_STACK: usize = 16 << 20;
+
 /// A pool of `n_threads` threads (`None`: one per core, at most `MAX_THREADS`; the
 /// `RAYON_NUM_THREADS` variable is not read) owned by the caller. `n_threads` must lie in
 /// `[1, MAX_THREADS]`.
@@ -517,6 +522,7 @@ pub fn thread_pool(n_threads: Option<usize>) -> Result<rayon::ThreadPool> {
     };
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
+        .stack_size(WORKER_STACK)
         .build()
         .map_err(|e| Error::parameter("n_threads", e.to_string()))
 }
