@@ -99,41 +99,7 @@ where
     let lanes = lanes
         .map(|p| if p.available() { p } else { Path::Scalar })
         .filter(|p| seeds.len() >= p.lanes() * pool.current_num_threads());
-    if let Some(path) = lanes {
-        let batch = Batch {
-            controller,
-            scenario,
-            plant: &plant,
-            models: &models,
-            seeds,
-            record,
-            pool: &pool,
-            control,
-        };
-        if let Some(rows) = batch.in_lanes(path) {
-            let rows = rows?;
-            // A seed whose controller refused a step in its lane: its row from the scalar
-            // loop, which reports the refusal (it has the error's message).
-            let rerun = |(&seed, row): (&u64, Option<RunResult>)| match row {
-                Some(row) => Ok(row),
-                None => {
-                    let row = run_cancellable(
-                        controller,
-                        scenario,
-                        &plant,
-                        &models,
-                        seed,
-                        record,
-                        &control.cancel,
-                    );
-                    control.done.fetch_add(1, Ordering::Relaxed);
-                    row
-                }
-            };
-            return pool.install(|| seeds.par_iter().zip(rows).map(rerun).collect());
-        }
-    }
-    let _ = control.path.set(None);
+    // One seed on the scalar loop, counted once done.
     let one = |&seed: &u64| -> Result<RunResult> {
         if control.cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -150,6 +116,26 @@ where
         control.done.fetch_add(1, Ordering::Relaxed);
         Ok(r)
     };
+    if let Some(path) = lanes {
+        let batch = Batch {
+            controller,
+            scenario,
+            plant: &plant,
+            models: &models,
+            seeds,
+            record,
+            pool: &pool,
+            control,
+        };
+        if let Some(rows) = batch.in_lanes(path) {
+            let rows = rows?;
+            // A seed whose controller refused a step in its lane: its row from the scalar
+            // loop, which reports the refusal (it has the error's message).
+            let rerun = |(seed, row): (&u64, Option<RunResult>)| row.map_or_else(|| one(seed), Ok);
+            return pool.install(|| seeds.par_iter().zip(rows).map(rerun).collect());
+        }
+    }
+    let _ = control.path.set(None);
     pool.install(|| seeds.par_iter().with_min_len(1).map(one).collect())
 }
 

@@ -133,6 +133,20 @@ def _runs(path):
 LANE_PATHS = [p for p in ("scalar", "sse2", "avx2", "avx512") if _runs(p)]
 
 
+def _every_lane_path_equals_off(c, sc, seeds):
+    """Every lane path this CPU runs gives the rows of ``lanes="off"``, whole and bit for bit
+    (NaN included), and says which path ran; returns the ``"off"`` result."""
+    off = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes="off")
+    assert off.lanes == "off"
+    for path in LANE_PATHS:
+        got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
+        assert got.lanes == path
+        assert_same(got, off)
+        for f in (*FIELDS, "estimate_error"):
+            assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
+    return off
+
+
 @pytest.mark.parametrize("method, sigma, bound", [("ditsmc", 30.0, 2.5), ("aditsmc", 100.0, 2.0), ("ditsmpc", 150.0, 2.0), ("ctc", 100.0, 2.0)])
 def test_every_lane_path_gives_the_rows_of_one_seed_at_a_time(method, sigma, bound):
     c = Controller.stable(method)
@@ -140,15 +154,8 @@ def test_every_lane_path_gives_the_rows_of_one_seed_at_a_time(method, sigma, bou
     # alone, the neighbours go on).
     sc = SC.replace(torque_noise_sigma=sigma, divergence_bound=bound)
     seeds = list(range(16))
-    off = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes="off")
-    assert off.lanes == "off"
+    off = _every_lane_path_equals_off(c, sc, seeds)
     assert 0 < off.divergence_rate < 1, off.divergence_rate
-    for path in LANE_PATHS:
-        got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
-        assert got.lanes == path
-        assert_same(got, off)
-        for f in (*FIELDS, "estimate_error"):  # bit for bit, NaN included
-            assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
     auto = monte_carlo(c, sc, seeds, n_threads=1, progress=False)
     assert auto.lanes == next((p for p in ("avx512", "avx2", "sse2") if p in LANE_PATHS), "off")
     assert_same(auto, off)
@@ -203,14 +210,5 @@ def test_a_serial_arm_batch_in_lanes_gives_the_rows_of_one_seed_at_a_time(method
     home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
     sc = Scenario(Sinusoids([[(0.2, 0.5 + 0.1 * i, 0.3 * i)] for i in range(7)], offset=home), duration=2.0,
                   torque_noise_sigma=0.5, sensor_noise_q=1e-4, settling_time=0.5, plant_scale={"mass": 1.1})
-    c = Controller.stable(method, plant=arm)
-    seeds = list(range(10))
-    off = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes="off")
-    assert off.lanes == "off"
+    off = _every_lane_path_equals_off(Controller.stable(method, plant=arm), sc, list(range(10)))
     assert off.success.sum() >= 5, off.message
-    for path in LANE_PATHS:
-        got = monte_carlo(c, sc, seeds, n_threads=1, progress=False, lanes=path)
-        assert got.lanes == path
-        assert_same(got, off)
-        for f in (*FIELDS, "estimate_error"):  # bit for bit, NaN included
-            assert getattr(got, f).tobytes() == getattr(off, f).tobytes(), (path, f)
