@@ -3,7 +3,8 @@
 //! plan (`Controller::lane_plan`), its models fixed or along the reference (or none, for the
 //! computed-torque law). Per step, the controller (`LanePlan::step`) and the plant's RK4
 //! (`rk4_lanes`, the lane kernel's sines and cosines, `lanes::PlantTrig`) run on every lane; each seed draws its
-//! own noise from its own stream in the scalar loop's order, and its row's bookkeeping
+//! own noise from its own stream in the scalar loop's order (`lanes::normal`: the sampler's
+//! first test on every lane at once, its other cases by the sampler itself), and its row's bookkeeping
 //! (divergence, metrics, the estimate's error) is the scalar loop's, on its lane's values. So
 //! row `k` is `simulate(.., seeds[k])` bit for bit (tests in rust/monte_carlo.rs).
 //!
@@ -16,10 +17,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use nalgebra::SVector;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
+use crate::lanes::normal::{self, NormalTable};
 use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
 use crate::metrics::LaneMetrics;
@@ -105,16 +106,6 @@ impl<const N: usize> LaneTrack<N> {
     }
 }
 
-/// Entry `i` of the first `lanes` seeds' values, one per lane (zero beyond).
-#[inline(always)]
-fn pack<L: Lane, const N: usize>(values: &[[f64; N]; 8], i: usize, lanes: usize) -> L {
-    let mut a = L::splat(0.0).to_array();
-    for (v, seed) in a.as_mut().iter_mut().zip(values).take(lanes) {
-        *v = seed[i];
-    }
-    L::from_array(a)
-}
-
 /// The lane loop of up to `L::LANES` seeds (a [`LaneTask`]; seeds beyond the lane count are
 /// not run: the caller groups them).
 pub(crate) struct LaneRun<'a, A: LaneArm<N>, const N: usize> {
@@ -127,9 +118,10 @@ pub(crate) struct LaneRun<'a, A: LaneArm<N>, const N: usize> {
     pub cancel: &'a AtomicBool,
 }
 
-/// One seed's row under way (its metrics are in the lanes: `LaneMetrics`).
+/// One seed's row under way (its metrics are in the lanes: `LaneMetrics`; its noise stream in
+/// `rngs`).
+#[derive(Clone)]
 struct Row {
-    rng: ChaCha8Rng,
     /// `Some` once the row is over: the failure's step and message, or a refused step (`None`
     /// message: the caller recomputes the seed).
     end: Option<(usize, Option<String>)>,
@@ -173,16 +165,15 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
             return (vec![None; self.seeds.len()], false);
         };
         let mut mem = plan.memory::<L>();
-        let mut rows: Vec<Row> = self.seeds[..lanes]
+        let mut rows: Vec<Row> = vec![Row { end: None }; lanes];
+        // Each seed's noise stream, one per lane (`lanes::normal`).
+        let mut rngs: Vec<ChaCha8Rng> = self.seeds[..lanes]
             .iter()
-            .map(|&seed| Row {
-                rng: rng_for_seed(seed),
-                end: None,
-            })
+            .map(|&s| rng_for_seed(s))
             .collect();
+        let normals = NormalTable::get();
         let mut metrics = LaneMetrics::<L, N>::new();
         let mut live = live_lanes::<L>(&rows);
-        let normal = |rng: &mut ChaCha8Rng| -> f64 { StandardNormal.sample(rng) };
         let s0: FullState<N, 2> = sc.initial(plant);
         let mut s: [[L; N]; 2] =
             std::array::from_fn(|b| std::array::from_fn(|i| L::splat(s0[(i, b)])));
@@ -206,21 +197,13 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
                 }
             }
             let r_next = track.reference[k + 1];
-            // Each seed's sensor noise, in the scalar loop's order: on q, then on q'.
+            // Each seed's sensor noise, in the scalar loop's order: on q, then on q' (a row
+            // that ended draws no more: its stream is its own).
             let mut measured = s;
             for (b, sigma) in [(0, sc.sensor_noise_q), (1, sc.sensor_noise_dq)] {
                 if sigma > 0.0 {
-                    let mut draws = [[0.0; N]; 8];
-                    // A row that ended draws no more (its stream is its own).
-                    for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
-                        if row.end.is_none() {
-                            for v in d.iter_mut() {
-                                *v = sigma * normal(&mut row.rng);
-                            }
-                        }
-                    }
-                    for (i, v) in measured[b].iter_mut().enumerate() {
-                        *v = *v + pack::<L, N>(&draws, i, lanes);
+                    for v in measured[b].iter_mut() {
+                        *v = *v + L::splat(sigma) * normal::draw::<L>(normals, &mut rngs, live);
                     }
                 }
             }
@@ -246,16 +229,9 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
             let d_fixed = track.disturbance[k];
             let mut u: [L; N] = std::array::from_fn(|i| L::splat(d_fixed[i]));
             if sc.torque_noise_sigma > 0.0 {
-                let mut draws = [[0.0; N]; 8];
-                for (row, d) in rows.iter_mut().zip(draws.iter_mut()) {
-                    if row.end.is_none() {
-                        for v in d.iter_mut() {
-                            *v = sc.torque_noise_sigma * normal(&mut row.rng);
-                        }
-                    }
-                }
-                for (i, v) in u.iter_mut().enumerate() {
-                    *v = *v + pack::<L, N>(&draws, i, lanes);
+                let sigma = L::splat(sc.torque_noise_sigma);
+                for v in u.iter_mut() {
+                    *v = *v + sigma * normal::draw::<L>(normals, &mut rngs, live);
                 }
             }
             for (v, t) in u.iter_mut().zip(&out.tau) {

@@ -48,6 +48,7 @@ pub(crate) mod avx2;
 pub(crate) mod avx512;
 mod dd;
 mod dispatch;
+pub(crate) mod normal;
 pub mod pow;
 #[rustfmt::skip] // generated: scripts/pow_tables.py
 mod pow_table;
