@@ -158,7 +158,10 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
     #[inline(always)]
     pub(crate) fn measure<L: Lane>(&self, s: &[[L; N]; K]) -> [L; N] {
         let kappa = L::splat(self.kappa);
-        std::array::from_fn(|i| s[self.position][i] + s[self.velocity][i] * kappa)
+        // The blocks are picked once (indexing `s` inside the closure kept it out of line:
+        // about 110 instructions a call, callgrind, session 17).
+        let (q, dq) = (&s[self.position], &s[self.velocity]);
+        std::array::from_fn(|i| q[i] + dq[i] * kappa)
     }
 
     /// `y_r = q_r + kappa q_r'`, the same for every lane.
@@ -253,7 +256,8 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         }
         // `C A s + C B u` (`OutputModel::predict`).
         let mut predicted = mat_vec_lanes(&m.ca[0], &s[0]);
-        for (ca, block) in m.ca.iter().zip(s).skip(1) {
+        // Slices rather than `skip(1)`, whose `nth` stayed out of line.
+        for (ca, block) in m.ca[1..].iter().zip(&s[1..]) {
             let free = mat_vec_lanes(ca, block);
             predicted = std::array::from_fn(|i| predicted[i] + free[i]);
         }
