@@ -133,19 +133,6 @@ pub(crate) fn draw<L: Lane>(
 ) -> L {
     let drawing = live.bitmask();
     let mut words = L::splat(0.0).to_array();
-    let Some(table) = table else {
-        for (j, (v, rng)) in words
-            .as_mut()
-            .iter_mut()
-            .zip(streams.iter_mut())
-            .enumerate()
-        {
-            if drawing & (1 << j) != 0 {
-                *v = StandardNormal.sample(rng);
-            }
-        }
-        return L::from_array(words);
-    };
     for (j, (v, rng)) in words
         .as_mut()
         .iter_mut()
@@ -153,9 +140,15 @@ pub(crate) fn draw<L: Lane>(
         .enumerate()
     {
         if drawing & (1 << j) != 0 {
-            *v = f64::from_bits(rng.next_u64());
+            *v = match table {
+                Some(_) => f64::from_bits(rng.next_u64()),
+                None => StandardNormal.sample(rng),
+            };
         }
     }
+    let Some(table) = table else {
+        return L::from_array(words);
+    };
     // The sampler's first test, on every lane (`rand_distr`'s ziggurat: `u` from the top 52
     // bits in `[2, 4)` less 3, `x = u x_i`, kept when `|x| < x_{i+1}`).
     let w = L::from_array(words);
