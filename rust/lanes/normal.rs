@@ -6,7 +6,7 @@
 //! 64-bit word `w` from the stream gives the layer `i = w mod 256` and `u` in `[-1, 1)` from
 //! its top 52 bits, and `x = u x_i` is the draw when `|x| < x_{i+1}` (about 99 % of draws);
 //! otherwise it goes on with more words (the wedge test, the tail). Here every lane takes its
-//! word from its own stream, the common case runs on the lanes at once (one gather of
+//! word from its own stream, the common case runs on the lanes at once (a gather of
 //! `(x_i, x_{i+1})`, a multiply, a compare), and a lane that leaves it is drawn again by
 //! `StandardNormal` itself on its stream with that word replayed first, so it takes whatever
 //! branch the sampler takes. Only the first test is written here; the sampler's own code
@@ -16,11 +16,12 @@
 //! private to `rand_distr`): a scripted word with `u = 2^-20` exactly (`v - 3` for
 //! `v = 3 + 2^-20` in `[2, 4)`, Sterbenz) and layer `i` returns `2^-20 x_i`, exact, in the
 //! first test for `i < 255`; layer 255 (whose `x_256 = 0` never passes that test) is read
-//! from the wedge test, accepted by a second word of all ones. The reading checks itself
-//! (one word used where one is expected, edges positive, finite and decreasing); if any
-//! check fails (a `rand_distr` whose sampler differs), every lane draws by `StandardNormal`
-//! lane by lane, as before. Tests compare every path with `StandardNormal` over long streams
-//! and with the scalar loop (rust/lanes/normal.rs, rust/monte_carlo.rs).
+//! from the wedge test, accepted by a second word of all ones. The reading checks the probes
+//! (the words each took, edges positive, finite and decreasing); if a check fails, every lane
+//! draws by `StandardNormal` lane by lane, as before. That does not prove a later
+//! `rand_distr` samples as 0.5.1 does: the tests do, comparing every path with
+//! `StandardNormal` over long streams and every batch row with the scalar loop
+//! (rust/lanes/normal.rs, rust/monte_carlo.rs).
 
 use std::sync::OnceLock;
 
@@ -44,8 +45,10 @@ pub(crate) struct NormalTable {
 }
 
 /// A stream that replays one word it already gave, then goes on (the draw of a lane that left
-/// the common case). `StandardNormal` takes only 64-bit words (its layer word, its uniforms);
-/// `next_u32` and `fill_bytes` are written from them for completeness.
+/// the common case). `StandardNormal` asks for 64-bit words only (its layer word, its
+/// uniforms: rand_distr 0.5.1); once the word is replayed, every call is the stream's own, and
+/// a 32-bit or byte request before then (which the sampler does not make) takes the pending
+/// word's bits.
 struct Replay<'a> {
     first: Option<u64>,
     rng: &'a mut ChaCha8Rng,
@@ -53,13 +56,20 @@ struct Replay<'a> {
 
 impl RngCore for Replay<'_> {
     fn next_u32(&mut self) -> u32 {
-        self.next_u64() as u32
+        match self.first.take() {
+            Some(w) => w as u32,
+            None => self.rng.next_u32(),
+        }
     }
     fn next_u64(&mut self) -> u64 {
         self.first.take().unwrap_or_else(|| self.rng.next_u64())
     }
     fn fill_bytes(&mut self, dst: &mut [u8]) {
-        rand::rand_core::impls::fill_bytes_via_next(self, dst)
+        if self.first.is_some() {
+            rand::rand_core::impls::fill_bytes_via_next(self, dst)
+        } else {
+            self.rng.fill_bytes(dst)
+        }
     }
 }
 
@@ -122,9 +132,10 @@ impl NormalTable {
     }
 }
 
-/// One standard normal draw for each `live` lane `j` (`j < streams.len()`) from `streams[j]`:
-/// the bits `StandardNormal.sample(&mut streams[j])` gives; `0` in the other lanes, whose
-/// streams do not move. Without a table (`None`), lane by lane by `StandardNormal`.
+/// One standard normal draw for each `live` lane `j` from `streams[j]`: the bits
+/// `StandardNormal.sample(&mut streams[j])` gives; `0` in the other lanes, whose streams do not
+/// move. Without a table (`None`), lane by lane by `StandardNormal`. `live` holds no lane at or
+/// beyond `streams.len()` (the lane loop's live rows are its streams).
 #[inline(always)]
 pub(crate) fn draw<L: Lane>(
     table: Option<&NormalTable>,
@@ -184,24 +195,30 @@ mod tests {
     struct Draws {
         table: Option<&'static NormalTable>,
         steps: usize,
+        /// Lanes without a stream (a group's last, part-filled lanes), never live.
+        empty: usize,
     }
 
     impl LaneTask for Draws {
         type Output = usize;
+        #[inline(always)]
         fn run<L: Lane>(self) -> usize {
-            let mut streams: Vec<ChaCha8Rng> = (0..L::LANES as u64)
-                .map(crate::simulate::rng_for_seed)
-                .collect();
+            let n = L::LANES.saturating_sub(self.empty).max(1);
+            let mut streams: Vec<ChaCha8Rng> =
+                (0..n as u64).map(crate::simulate::rng_for_seed).collect();
             let mut copies = streams.clone();
             let mut pick = ChaCha8Rng::seed_from_u64(5);
             let mut longer = 0;
             for step in 0..self.steps {
                 let mut on = L::splat(0.0).to_array();
-                for v in on.as_mut() {
+                for v in on.as_mut().iter_mut().take(n) {
                     *v = if pick.random_bool(0.8) { 1.0 } else { 0.0 };
                 }
                 let live = L::from_array(on).gt(L::splat(0.0));
                 let got = draw::<L>(self.table, &mut streams, live).to_array();
+                for v in &got.as_ref()[n..] {
+                    assert_eq!(v.to_bits(), 0, "a lane without a stream draws nothing");
+                }
                 for (j, copy) in copies.iter_mut().enumerate() {
                     let want = if live.bitmask() & (1 << j) != 0 {
                         let before = copy.get_word_pos();
@@ -234,34 +251,42 @@ mod tests {
         assert_eq!(t.rows[255][1], -1.0);
     }
 
+    /// The scalar twin and every vector path this CPU has.
+    fn paths() -> Vec<Path> {
+        let mut paths = vec![Path::Scalar];
+        paths.extend(crate::lanes::testing::vector_paths_here("normal draws"));
+        paths
+    }
+
     #[test]
     fn every_path_draws_the_samplers_bits() {
-        for path in Path::ALL.into_iter().filter(|p| p.available()) {
-            let longer = run_on(
-                path,
-                Draws {
-                    table: NormalTable::get(),
-                    steps: 40_000 / path.lanes(),
-                },
-            );
-            // About 1 % of draws leave the first test: these went through the replay.
-            assert!(longer > 100, "{path:?}: {longer} longer draws");
+        for path in paths() {
+            for empty in [0, 1] {
+                let table = NormalTable::get();
+                let steps = 40_000 / path.lanes();
+                let longer = run_on(
+                    path,
+                    Draws {
+                        table,
+                        steps,
+                        empty,
+                    },
+                );
+                // About 1 % of draws leave the first test: these went through the replay.
+                assert!(longer > 100, "{path:?}: {longer} longer draws");
+            }
         }
     }
 
     #[test]
     fn without_a_table_every_lane_draws_by_the_sampler() {
-        for path in Path::ALL.into_iter().filter(|p| p.available()) {
-            let table = None;
-            assert!(
-                run_on(
-                    path,
-                    Draws {
-                        table,
-                        steps: 2_000
-                    }
-                ) > 0
-            );
+        for path in paths() {
+            let draws = Draws {
+                table: None,
+                steps: 2_000,
+                empty: 1,
+            };
+            assert!(run_on(path, draws) > 0);
         }
     }
 }
