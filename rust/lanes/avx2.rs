@@ -124,24 +124,20 @@ impl Lane for F64x4 {
     fn sqrt(self) -> Self {
         F64x4(unsafe { _mm256_sqrt_pd(self.0) })
     }
+    /// Four loads per column, not `vgatherqpd`: on AMD's first Zen generation the hardware
+    /// gather of four lanes takes about three times as long as the loads
+    /// (`cargo bench --bench lanes -- gather/`), and on the Xeon of session 15 it gained
+    /// nothing on AVX2 (BENCHMARKS.md, sessions 15 and 18). The same values either way.
     #[inline(always)]
     fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        // Loops, not closures (lane code stays inside its vector entry: `dd.rs`).
+        let mut rows = [&table[0]; 4];
+        for (row, v) in rows.iter_mut().zip(self.to_array()) {
+            *row = &table[v.to_bits() as usize & (N - 1)];
+        }
         let mut cols = [F64x4::splat(0.0); K];
-        // SAFETY: every index is `(bits mod N) K + col < N K`, inside `table`.
-        unsafe {
-            let row = _mm256_and_si256(
-                _mm256_castpd_si256(self.0),
-                _mm256_set1_epi64x(N as i64 - 1),
-            );
-            let mut at = _mm256_setzero_si256();
-            for _ in 0..K {
-                at = _mm256_add_epi64(at, row);
-            }
-            let base = table.as_ptr().cast::<f64>();
-            for col in cols.iter_mut() {
-                *col = F64x4(_mm256_i64gather_pd::<8>(base, at));
-                at = _mm256_add_epi64(at, _mm256_set1_epi64x(1));
-            }
+        for (k, col) in cols.iter_mut().enumerate() {
+            *col = F64x4(unsafe { _mm256_set_pd(rows[3][k], rows[2][k], rows[1][k], rows[0][k]) });
         }
         cols
     }

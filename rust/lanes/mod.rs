@@ -159,8 +159,8 @@ pub trait Lane:
 
     /// Row `bits(self) mod N` of `table` for every lane, one value per column (`N` a power of
     /// two: the mask keeps every index inside the table, whatever the lane holds). Loads only,
-    /// so every path reads the same values as the scalar twin; lane by lane here, the hardware
-    /// gather on AVX2 and AVX-512.
+    /// so every path reads the same values as the scalar twin; lane by lane here and on AVX2
+    /// (faster there than `vgatherqpd`: avx2.rs), the hardware gather on AVX-512.
     #[inline(always)]
     fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
         let mut cols = [Self::splat(0.0).to_array(); K];
@@ -391,12 +391,17 @@ mod tests {
     }
 
     /// The number of results per lane of [`Ops`].
-    const OPS: usize = 26;
+    const OPS: usize = 29;
     /// Its first results that are arithmetic (the rest are bit operations and masks).
     const ARITHMETIC: usize = 13;
 
+    /// The table of [`Ops`]'s `gather_rows` (64 rows of 3 distinct values).
+    fn gather_table() -> [[f64; 3]; 64] {
+        std::array::from_fn(|i| std::array::from_fn(|c| (3 * i + c) as f64 + 0.5))
+    }
+
     /// Every method of the trait on the lanes of `(x, y, z)`, as bit patterns (masks as 0/1),
-    /// on the lane type of the path.
+    /// on the lane type of the path; the last three, `gather_rows` by the bits of `x`.
     struct Ops<'a>(&'a [f64], &'a [f64], &'a [f64]);
 
     impl LaneTask for Ops<'_> {
@@ -405,6 +410,7 @@ mod tests {
         fn run<L: Lane>(self) -> Self::Output {
             let mut out = Vec::with_capacity(self.0.len());
             let n = self.0.len() / L::LANES * L::LANES;
+            let table = gather_table();
             for i in (0..n).step_by(L::LANES) {
                 let lanes = |v: &[f64]| L::from_slice(&v[i..]).expect("a full batch");
                 let (x, y, z) = (lanes(self.0), lanes(self.1), lanes(self.2));
@@ -443,6 +449,7 @@ mod tests {
                     x.bit_set(k) ^ x.is_nan() ^ !x.is_finite(),
                 ]
                 .map(|m| m.bitmask());
+                let rows = x.gather_rows(&table).map(|v| v.to_array());
                 for j in 0..L::LANES {
                     let mut r = [0u64; OPS];
                     for (k, a) in v.iter().enumerate() {
@@ -450,6 +457,9 @@ mod tests {
                     }
                     for (k, b) in masks.iter().enumerate() {
                         r[v.len() + k] = u64::from(b >> j & 1);
+                    }
+                    for (k, col) in rows.iter().enumerate() {
+                        r[v.len() + masks.len() + k] = col.as_ref()[j].to_bits();
                     }
                     out.push(r);
                 }
@@ -469,7 +479,7 @@ mod tests {
     /// method, and the scalar twin gives the standard library's where one exists
     /// (`f64::min`/`max` except for a pair of zeros of opposite sign, where IEEE lets either
     /// be returned and the lanes return `self`; arithmetic, `copysign`, `round_ties_even`,
-    /// the masks). The cross-path comparison is what guards the lanes' semantics.
+    /// the masks; `gather_rows`, the row of the bits modulo the table's length). The cross-path comparison is what guards the lanes' semantics.
     #[test]
     fn every_operation_gives_the_same_bits_on_every_path() {
         let sp = testing::specials();
@@ -511,6 +521,7 @@ mod tests {
                 );
             }
         }
+        let table = gather_table();
         for ((i, &x), (&y, &z)) in a[..n].iter().enumerate().zip(b.iter().zip(&c)) {
             let r = &scalar[i];
             let same = |got: u64, want: f64| {
@@ -549,6 +560,8 @@ mod tests {
                 (x.to_bits() >> k & 1 == 1) ^ x.is_nan() ^ !x.is_finite(),
                 "bit_set, is_nan, is_finite {x:e}"
             );
+            let row = table[x.to_bits() as usize % 64];
+            assert_eq!(r[26..], row.map(f64::to_bits), "gather_rows {x:e}");
         }
     }
 }

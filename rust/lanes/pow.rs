@@ -28,8 +28,8 @@
 //!    when `y` is outside `(0, 4]` or NaN is computed by `f64::powf` (the platform's libm),
 //!    per lane, on every path.
 //!
-//! The table rows are read by [`gather`] (`Lane::gather_rows`: the hardware gather on AVX2 and
-//! AVX-512, lane by lane elsewhere). Measured error against mpmath at 40
+//! The table rows are read by [`gather`] (`Lane::gather_rows`: the hardware gather on AVX-512,
+//! one load per lane and column elsewhere). Measured error against mpmath at 40
 //! digits: `pytest tests/test_lane_math.py -s` (20,000 `x` log-uniform over `[1e-300, 1e300]`
 //! for each of eight `y` up to 4) and `python scripts/lane_math_accuracy.py`.
 
