@@ -11,16 +11,21 @@ Run: python benches/alternate.py --pairs 30 BASE_BINARY NEW_BINARY -- 400 10 1 a
 """
 
 import argparse
+import os
 import re
 import statistics
 import subprocess
+import sys
 
 TIME = re.compile(r"([0-9.]+) ns per seed-step")
 
 
 def one(binary, args):
-    out = subprocess.run([binary, *args], check=True, capture_output=True, text=True).stdout
-    found = TIME.findall(out)
+    run = subprocess.run([binary, *args], capture_output=True, text=True)
+    if run.returncode != 0:
+        sys.stderr.write(run.stderr)
+        raise SystemExit(f"{binary} failed with exit code {run.returncode}")
+    found = TIME.findall(run.stdout)
     if len(found) != 1:
         raise SystemExit(f"{binary}: expected one 'ns per seed-step' line, got {len(found)}")
     return float(found[0])
@@ -35,16 +40,18 @@ def main():
     a = p.parse_args()
     if a.pairs < 2:
         raise SystemExit("--pairs must be at least 2")
-    times = {a.base: [], a.new: []}
+    # A path to a file as given (not looked up on PATH); the same binary twice is an A/A run.
+    binaries = [os.path.abspath(b) if os.path.exists(b) else b for b in (a.base, a.new)]
+    times = ([], [])
     for i in range(a.pairs):
-        for b in (a.base, a.new) if i % 2 == 0 else (a.new, a.base):
-            times[b].append(one(b, a.args))
-    ratios = [n / b for b, n in zip(times[a.base], times[a.new])]
-    q1, _, q3 = statistics.quantiles(ratios, n=4)
-    for name, label in ((a.base, "base"), (a.new, "new")):
-        t = times[name]
+        for side in (0, 1) if i % 2 == 0 else (1, 0):
+            times[side].append(one(binaries[side], a.args))
+    ratios = [n / b for b, n in zip(*times)]
+    q1, _, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
+    for label, name, t in zip(("base", "new"), (a.base, a.new), times):
         print(f"{label}: {name}: median {statistics.median(t):.1f} ns, min {min(t):.1f} ns")
-    print(f"new / base, {a.pairs} pairs: median {statistics.median(ratios):.3f} (quartiles {q1:.3f}-{q3:.3f})")
+    median = statistics.median(ratios)
+    print(f"new / base, {a.pairs} pairs: median {median:.3f} (quartiles {q1:.3f}-{q3:.3f})")
 
 
 if __name__ == "__main__":

@@ -138,15 +138,20 @@ fn live_lanes<L: Lane>(rows: &[Row]) -> L::Mask {
 }
 
 /// The lanes whose next state leaves the divergence bound or is not finite (`divergence`'s
-/// test, lane by lane).
+/// test, lane by lane): those where not every entry has `|v| <= bound`, which no NaN meets
+/// and, the bound capped at `f64::MAX`, no infinity (one compare per entry rather than a
+/// finiteness test and a compare: about 70 instructions per AVX2 group-step, session 18).
 #[inline(always)]
 fn diverged<L: Lane, const N: usize>(next: &[[L; N]; 2], bound: f64) -> L::Mask {
-    let bound = L::splat(bound);
-    let mut out = !L::splat(0.0).eq(L::splat(0.0));
-    for v in next.iter().flatten() {
-        out = out | !v.is_finite() | v.abs().gt(bound);
+    let bound = L::splat(bound.min(f64::MAX));
+    let mut inside = L::splat(0.0).eq(L::splat(0.0));
+    // Nested loops over the arrays, which unroll (a `flatten` stayed a loop: session 18).
+    for block in next {
+        for v in block {
+            inside = inside & v.abs().le(bound);
+        }
     }
-    out
+    !inside
 }
 
 impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
@@ -295,5 +300,104 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
             })
             .collect();
         (results, false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::testing::vector_paths_here;
+    use crate::lanes::{run_on, Path};
+    use nalgebra::Matrix2;
+
+    /// `diverged` of every lane group of `states` (`[q1, q2, q1', q2']` each), as one flag per
+    /// state.
+    struct Diverged<'a> {
+        states: &'a [[f64; 4]],
+        bound: f64,
+    }
+
+    impl LaneTask for Diverged<'_> {
+        type Output = Vec<bool>;
+        fn run<L: Lane>(self) -> Vec<bool> {
+            let mut out = Vec::with_capacity(self.states.len());
+            for group in self.states.chunks_exact(L::LANES) {
+                let lane = |i: usize| {
+                    let mut a = L::splat(0.0).to_array();
+                    for (v, s) in a.as_mut().iter_mut().zip(group) {
+                        *v = s[i];
+                    }
+                    L::from_array(a)
+                };
+                let next = [[lane(0), lane(1)], [lane(2), lane(3)]];
+                let gone = diverged(&next, self.bound).bitmask();
+                out.extend((0..L::LANES).map(|j| gone & (1 << j) != 0));
+            }
+            out
+        }
+    }
+
+    /// The lane mask is the scalar loop's `divergence` test, state by state, on every path:
+    /// entries inside, at and just past the bound, NaN, both infinities, the largest finite
+    /// values, mixed into lane groups; for a finite bound and for an infinite one (which only
+    /// the non-finite states leave).
+    #[test]
+    fn diverged_is_the_scalar_test_on_every_path() {
+        let b = 3.5f64;
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -b,
+            b,
+            f64::from_bits(b.to_bits() + 1),
+            -f64::from_bits(b.to_bits() + 1),
+            f64::MAX,
+            -f64::MAX,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut pick = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Mostly inside, so that a group holds both kinds.
+            match state % 8 {
+                0 => specials[(state >> 8) as usize % specials.len()],
+                _ => ((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * b,
+            }
+        };
+        let states: Vec<[f64; 4]> = (0..4096)
+            .map(|_| [pick(), pick(), pick(), pick()])
+            .collect();
+        let sc = Scenario::with_reference(
+            &crate::scenario::Reference::sin_cos(),
+            &format!(r#""duration": 1.0, "divergence_bound": {b}"#),
+        )
+        .expect("a scenario");
+        for bound in [b, f64::INFINITY] {
+            let want: Vec<bool> = states
+                .iter()
+                .map(|s| {
+                    let next = Matrix2::new(s[0], s[2], s[1], s[3]);
+                    match bound.is_finite() {
+                        true => divergence(&next, 0, &sc).is_some(),
+                        false => !next.iter().all(|v| v.is_finite()),
+                    }
+                })
+                .collect();
+            assert!(want.iter().any(|w| *w) && want.iter().any(|w| !*w));
+            let task = |states| Diverged { states, bound };
+            assert_eq!(
+                run_on(Path::Scalar, task(&states)),
+                want,
+                "scalar, bound {bound}"
+            );
+            for path in vector_paths_here("diverged") {
+                assert_eq!(run_on(path, task(&states)), want, "{path:?}, bound {bound}");
+            }
+        }
     }
 }

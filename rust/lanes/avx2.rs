@@ -125,11 +125,13 @@ impl Lane for F64x4 {
         F64x4(unsafe { _mm256_sqrt_pd(self.0) })
     }
     /// Four loads per column, not `vgatherqpd`: on AMD's first Zen generation the hardware
-    /// gather of four lanes takes about three times as long as the loads
+    /// gather of four lanes takes about 2.4 times as long as the loads
     /// (`cargo bench --bench lanes -- gather/`), and on the Xeon of session 15 it gained
-    /// nothing on AVX2 (BENCHMARKS.md, sessions 15 and 18). The same values either way.
+    /// nothing on AVX2 over the lane-by-lane default (BENCHMARKS.md, sessions 15 and 18).
+    /// The same values either way.
     #[inline(always)]
     fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        const { assert!(N.is_power_of_two()) };
         // Loops, not closures (lane code stays inside its vector entry: `dd.rs`).
         let mut rows = [&table[0]; 4];
         for (row, v) in rows.iter_mut().zip(self.to_array()) {

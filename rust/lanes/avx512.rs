@@ -131,6 +131,7 @@ impl Lane for F64x8 {
     }
     #[inline(always)]
     fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        const { assert!(N.is_power_of_two()) };
         let mut cols = [F64x8::splat(0.0); K];
         // SAFETY: every index is `(bits mod N) K + col < N K`, inside `table`.
         unsafe {

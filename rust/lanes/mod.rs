@@ -158,11 +158,13 @@ pub trait Lane:
     fn sqrt(self) -> Self;
 
     /// Row `bits(self) mod N` of `table` for every lane, one value per column (`N` a power of
-    /// two: the mask keeps every index inside the table, whatever the lane holds). Loads only,
-    /// so every path reads the same values as the scalar twin; lane by lane here and on AVX2
-    /// (faster there than `vgatherqpd`: avx2.rs), the hardware gather on AVX-512.
+    /// two, checked when compiled: the mask keeps every index inside the table, whatever the
+    /// lane holds). Loads only, so every path reads the same values as the scalar twin; lane
+    /// by lane here and on AVX2 (faster than `vgatherqpd` on Zen 1: avx2.rs), the hardware
+    /// gather on AVX-512.
     #[inline(always)]
     fn gather_rows<const K: usize, const N: usize>(self, table: &[[f64; K]; N]) -> [Self; K] {
+        const { assert!(N.is_power_of_two()) };
         let mut cols = [Self::splat(0.0).to_array(); K];
         for (lane, v) in self.to_array().as_ref().iter().enumerate() {
             let row = &table[v.to_bits() as usize & (N - 1)];
@@ -479,7 +481,8 @@ mod tests {
     /// method, and the scalar twin gives the standard library's where one exists
     /// (`f64::min`/`max` except for a pair of zeros of opposite sign, where IEEE lets either
     /// be returned and the lanes return `self`; arithmetic, `copysign`, `round_ties_even`,
-    /// the masks; `gather_rows`, the row of the bits modulo the table's length). The cross-path comparison is what guards the lanes' semantics.
+    /// the masks; `gather_rows`, the row of the bits modulo the table's length). The
+    /// cross-path comparison is what guards the lanes' semantics.
     #[test]
     fn every_operation_gives_the_same_bits_on_every_path() {
         let sp = testing::specials();
@@ -561,7 +564,7 @@ mod tests {
                 "bit_set, is_nan, is_finite {x:e}"
             );
             let row = table[x.to_bits() as usize % 64];
-            assert_eq!(r[26..], row.map(f64::to_bits), "gather_rows {x:e}");
+            assert_eq!(r[OPS - 3..], row.map(f64::to_bits), "gather_rows {x:e}");
         }
     }
 }
