@@ -306,9 +306,11 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::testing::vector_paths_here;
+    use crate::lanes::testing::{lane_of, vector_paths_here};
     use crate::lanes::{run_on, Path};
     use nalgebra::Matrix2;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// `diverged` of every lane group of `states` (`[q1, q2, q1', q2']` each), as one flag per
     /// state.
@@ -322,13 +324,7 @@ mod tests {
         fn run<L: Lane>(self) -> Vec<bool> {
             let mut out = Vec::with_capacity(self.states.len());
             for group in self.states.chunks_exact(L::LANES) {
-                let lane = |i: usize| {
-                    let mut a = L::splat(0.0).to_array();
-                    for (v, s) in a.as_mut().iter_mut().zip(group) {
-                        *v = s[i];
-                    }
-                    L::from_array(a)
-                };
+                let lane = |i| lane_of::<L, 4>(group, i);
                 let next = [[lane(0), lane(1)], [lane(2), lane(3)]];
                 let gone = diverged(&next, self.bound).bitmask();
                 out.extend((0..L::LANES).map(|j| gone & (1 << j) != 0));
@@ -358,16 +354,11 @@ mod tests {
             f64::INFINITY,
             f64::NEG_INFINITY,
         ];
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut pick = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            // Mostly inside, so that a group holds both kinds.
-            match state % 8 {
-                0 => specials[(state >> 8) as usize % specials.len()],
-                _ => ((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * b,
-            }
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
+        // Mostly inside, so that a group holds both kinds.
+        let mut pick = move || match rng.random_range(0..8) {
+            0 => specials[rng.random_range(0..specials.len())],
+            _ => rng.random_range(-b..b),
         };
         let states: Vec<[f64; 4]> = (0..4096)
             .map(|_| [pick(), pick(), pick(), pick()])
