@@ -10,6 +10,9 @@ python -m pip install --quiet ".[test,docs]"
 # `capi`: the C interface's tests (tests/capi.rs) run too; the feature adds no dependency.
 cargo test --all-targets --features capi 2>&1 | tee /tmp/ditsmpc-cargo-test.log
 grep -qE "test result: ok\. [1-9][0-9]* passed" /tmp/ditsmpc-cargo-test.log || { echo "cargo test ran no test"; exit 1; }
+# The doc comments' code blocks (`--all-targets` leaves doctests out): an indented formula
+# that is not fenced as `text` would be compiled as Rust and fail here.
+cargo test --doc --features capi
 cargo clippy --all-targets --all-features -- -D warnings
 
 # The C interface: the header is current (cbindgen), the C, C++ and CMake examples reproduce

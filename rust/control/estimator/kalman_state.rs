@@ -2,9 +2,11 @@
 //! (`estimator = "kalman_state"`, docs/OBSERVERS.md): the state `x = [s; D]`, `s` the plant's
 //! full state (`NK` entries), `D` a torque-like disturbance entering like the input,
 //!
+//! ```text
 //!     s(t+1) = A s(t) + B u(t) + B D(t) + w_s,    w_s ~ N(0, kalman_state_q I)
 //!     D(t+1) = D(t) + w_d,                         w_d ~ N(0, kalman_state_qd I)
 //!     z(t)   = s(t) + v,                           v   ~ N(0, kalman_state_r I)
+//! ```
 //!
 //! (`z` the measured state, `A`, `B` the step's discrete model). `D` is the *lumped*
 //! disturbance as a torque: on a rigid arm the affine remainder of the linearization (gravity

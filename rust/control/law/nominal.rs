@@ -6,10 +6,12 @@
 //! - `frozen` (default): `u_eq_k = u_eq(t)` for every `k`.
 //! - `rolled`: eq. 16 rolled forward on the step's linear model with `u_mp = 0`:
 //!
+//!   ```text
 //!       s_k+1 = A s_k + B (u_eq_k + (CB)^-1 C D_hat)          (D_hat held, eq. 73's convention)
 //!       e_k+1 = C s_k+1 - y_r(t+k+1)
 //!       h_k+1 = lambda1 e_k+1 + lambda2 F_k,   F_k+1 = F_k + scale sig(e_k+1)^alpha   (eqs. 10-11)
 //!       u_eq_k+1 = (CB)^-1 [h_k+1/lambda1 - (lambda2/lambda1) F_k+1 + y_r(t+k+2) - C A s_k+1 - C D_hat]
+//!   ```
 //!
 //!   from `s_0 = s(t)`, `F_0 = F(t)`. Assumptions: the held disturbance enters the state
 //!   through the input (`B (CB)^-1 C D_hat`, the one such vector whose output part is the
