@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::lanes::normal::{self, NormalTable};
-use crate::lanes::{Lane, LaneMask, LaneTask, PlantTrig};
+use crate::lanes::{self, Lane, LaneMask, LaneTask, PlantTrig};
 use crate::linear::PreparedModel;
 use crate::metrics::LaneMetrics;
 use crate::plant::{rk4_lanes, FullState, LaneArm, State};
@@ -232,7 +232,7 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
             // tau + d, d the deterministic disturbance plus each seed's torque noise (the
             // scalar loop's `d += noise`, then `tau + d`).
             let d_fixed = track.disturbance[k];
-            let mut u: [L; N] = std::array::from_fn(|i| L::splat(d_fixed[i]));
+            let mut u: [L; N] = lanes::each(|i| L::splat(d_fixed[i]));
             if sc.torque_noise_sigma > 0.0 {
                 let sigma = L::splat(sc.torque_noise_sigma);
                 for v in u.iter_mut() {
@@ -262,7 +262,7 @@ impl<A: LaneArm<N>, const N: usize> LaneTask for LaneRun<'_, A, N> {
                 }
                 live = live_lanes::<L>(&rows);
             }
-            let e: [L; N] = std::array::from_fn(|i| s[0][i] - L::splat(r.q[i]));
+            let e: [L; N] = lanes::each(|i| s[0][i] - L::splat(r.q[i]));
             metrics.push(live, &e, &out.tau, settled);
             // A law without a model makes no estimate (its error stays NaN, as `run_loop`'s).
             if settled && plan.uses_model() {

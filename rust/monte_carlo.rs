@@ -93,7 +93,7 @@ where
     scenario.check_batch_work(seeds.len())?;
     let pool = thread_pool(n_threads)?;
     let (plant, models) = prepare_cancellable(controller, scenario, Some(&pool), &control.cancel)?;
-    // Lanes only when every thread gets a full group: with fewer seeds, groups of 4 on fewer
+    // Lanes only when every thread gets a full group: with fewer seeds, groups of 8 on fewer
     // threads are slower than one seed per thread.
     // A path the CPU cannot run is its scalar twin (the same bits), and is reported as such.
     let lanes = lanes

@@ -168,9 +168,15 @@ def test_an_uncovered_batch_runs_one_seed_at_a_time_and_says_so():
     # One lane takes any number of seeds; fewer seeds than a full group per thread run one at
     # a time.
     assert monte_carlo(Controller.stable("ditsmpc"), SC, 1, n_threads=1, progress=False, lanes="scalar").lanes == "scalar"
-    if "avx2" in LANE_PATHS:
-        assert monte_carlo(Controller.stable("ditsmpc"), SC, 3, n_threads=1, progress=False, lanes="avx2").lanes == "off"
-        assert monte_carlo(Controller.stable("ditsmpc"), SC, 4, n_threads=1, progress=False, lanes="avx2").lanes == "avx2"
+    for path in LANE_PATHS:
+        width = ditsmpc._core._lane_width(path)
+        assert width == {"scalar": 1, "sse2": 4, "avx2": 8, "avx512": 8}[path]
+        if width > 1:
+            assert monte_carlo(Controller.stable("ditsmpc"), SC, width - 1, n_threads=1, progress=False, lanes=path).lanes == "off"
+        assert monte_carlo(Controller.stable("ditsmpc"), SC, width, n_threads=1, progress=False, lanes=path).lanes == path
+        # Two threads take the path from two full groups on.
+        assert monte_carlo(Controller.stable("ditsmpc"), SC, 2 * width - 1, n_threads=2, progress=False, lanes=path).lanes == "off"
+        assert monte_carlo(Controller.stable("ditsmpc"), SC, 2 * width, n_threads=2, progress=False, lanes=path).lanes == path
 
 
 @pytest.mark.parametrize("lanes", ["avx9", "best", "", 4, None])

@@ -22,6 +22,7 @@ __all__ = [
     "_constrained_qp",
     "_lane_math",
     "_lane_path",
+    "_lane_width",
     "_plant_from_json",
     "Arm2",
     "Controller",
@@ -1351,6 +1352,7 @@ def monte_carlo(
     lanes: str = "auto",
 ) -> Dict[str, Any]: ...
 def _lane_path(lanes: str) -> str: ...
+def _lane_width(lanes: str) -> int: ...
 
 @final
 class SerialArm(Plant):

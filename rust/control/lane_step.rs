@@ -31,7 +31,7 @@ use super::controller::Memory;
 use super::estimator::EstimatorKind;
 use super::law::{mat_vec_lanes, AnyLaw, LaneInput};
 use super::surface::SurfaceParams;
-use crate::lanes::{Lane, SurfacePow};
+use crate::lanes::{self, Lane, SurfacePow};
 use crate::linear::{OutputMap, PreparedModel};
 use crate::plant::{LaneArm, State};
 
@@ -81,7 +81,14 @@ pub struct LaneOutput<L: Lane, const N: usize> {
 }
 
 fn splat<L: Lane, const N: usize>(v: &SVector<f64, N>) -> [L; N] {
-    std::array::from_fn(|i| L::splat(v[i]))
+    lanes::each(|i| L::splat(v[i]))
+}
+
+/// `old` in the lanes of `failed`, else `new` (a function, not a closure: lane code stays
+/// inside its vector entry, `lanes::each`).
+#[inline(always)]
+fn keep<L: Lane, const N: usize>(failed: L::Mask, old: &[L; N], new: &[L; N]) -> [L; N] {
+    lanes::each(|i| L::select(failed, old[i], new[i]))
 }
 
 /// Every lane `ok`.
@@ -161,7 +168,7 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         // The blocks are picked once (indexing `s` inside the closure kept it out of line:
         // about 110 instructions a call, callgrind, session 17).
         let (q, dq) = (&s[self.position], &s[self.velocity]);
-        std::array::from_fn(|i| q[i] + dq[i] * kappa)
+        lanes::each(|i| q[i] + dq[i] * kappa)
     }
 
     /// `y_r = q_r + kappa q_r'`, the same for every lane.
@@ -211,11 +218,11 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         let y = self.measure(s);
         let (y_r, y_r_next) = (self.reference::<L>(r), self.reference::<L>(r_next));
         // The delay estimate (estimator/delay.rs, `update`).
-        let cd: [L; N] = std::array::from_fn(|i| {
+        let cd: [L; N] = lanes::each(|i| {
             L::select(mem.has_prediction, y[i] - mem.predicted[i], mem.current[i])
         });
-        let innovation: [L; N] = std::array::from_fn(|i| cd[i] - mem.current[i]);
-        let e: [L; N] = std::array::from_fn(|i| y[i] - y_r[i]);
+        let innovation: [L; N] = lanes::each(|i| cd[i] - mem.current[i]);
+        let e: [L; N] = lanes::each(|i| y[i] - y_r[i]);
         let h = self.surface.surface_lanes(&e, &mem.f_prev);
         let mut f = self
             .surface
@@ -225,12 +232,12 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
             L::splat(self.lambda1),
             L::splat(self.lambda2 / self.lambda1),
         );
-        let mut rhs: [L; N] = std::array::from_fn(|i| h[i] / lambda1 - f[i] * ratio + y_r_next[i]);
+        let mut rhs: [L; N] = lanes::each(|i| h[i] / lambda1 - f[i] * ratio + y_r_next[i]);
         for (ca, block) in m.ca.iter().zip(s) {
             let free = mat_vec_lanes(ca, block);
-            rhs = std::array::from_fn(|i| rhs[i] - free[i]);
+            rhs = lanes::each(|i| rhs[i] - free[i]);
         }
-        let rhs: [L; N] = std::array::from_fn(|i| rhs[i] - cd[i]);
+        let rhs: [L; N] = lanes::each(|i| rhs[i] - cd[i]);
         let input = LaneInput {
             h,
             rhs,
@@ -259,22 +266,19 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         // Slices rather than `skip(1)`, whose `nth` stayed out of line.
         for (ca, block) in m.ca[1..].iter().zip(&s[1..]) {
             let free = mat_vec_lanes(ca, block);
-            predicted = std::array::from_fn(|i| predicted[i] + free[i]);
+            predicted = lanes::each(|i| predicted[i] + free[i]);
         }
         let pushed = mat_vec_lanes(&m.cb, &tau);
-        let predicted: [L; N] = std::array::from_fn(|i| predicted[i] + pushed[i]);
+        let predicted: [L; N] = lanes::each(|i| predicted[i] + pushed[i]);
         for i in 0..N {
             finite = finite & f[i].is_finite() & predicted[i].is_finite();
         }
         let failed = !finite;
         // The commit, lane by lane: a failed lane keeps its memory.
-        let keep = |old: &[L; N], new: &[L; N]| -> [L; N] {
-            std::array::from_fn(|i| L::select(failed, old[i], new[i]))
-        };
         *mem = LaneMemory {
-            f_prev: keep(&mem.f_prev, &f),
-            current: keep(&mem.current, &cd),
-            predicted: keep(&mem.predicted, &predicted),
+            f_prev: keep(failed, &mem.f_prev, &f),
+            current: keep(failed, &mem.current, &cd),
+            predicted: keep(failed, &mem.predicted, &predicted),
             has_prediction: mem.has_prediction | finite,
         };
         LaneOutput { tau, h, e, failed }
@@ -295,7 +299,7 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
     ) -> LaneOutput<L, N> {
         let y = self.measure(s);
         let y_r = self.reference::<L>(r);
-        let e: [L; N] = std::array::from_fn(|i| y[i] - y_r[i]);
+        let e: [L; N] = lanes::each(|i| y[i] - y_r[i]);
         let zero = [L::splat(0.0); N];
         let cb_inv = nalgebra::SMatrix::zeros();
         let input = LaneInput {

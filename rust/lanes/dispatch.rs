@@ -18,16 +18,27 @@ pub trait LaneTask {
     fn run<L: Lane>(self) -> Self::Output;
 }
 
+/// The lane type of each vector path: one register, or two side by side (`Twin`, two
+/// independent chains of instructions; BENCHMARKS.md, session 19, for the choice on each path).
+/// [`Path::lanes`] is its lane count.
+#[cfg(target_arch = "x86_64")]
+pub(super) type Sse2Lanes = super::Twin<super::F64x2, 4>;
+#[cfg(target_arch = "x86_64")]
+pub(super) type Avx2Lanes = super::Twin<super::F64x4, 8>;
+/// One register: not yet measured in twins (no machine with AVX-512 since session 15).
+#[cfg(target_arch = "x86_64")]
+pub(super) type Avx512Lanes = super::F64x8;
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_avx2<T: LaneTask>(task: T) -> T::Output {
-    task.run::<super::F64x4>()
+    task.run::<Avx2Lanes>()
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn run_avx512<T: LaneTask>(task: T) -> T::Output {
-    task.run::<super::F64x8>()
+    task.run::<Avx512Lanes>()
 }
 
 /// `task` on `path`; a path the CPU cannot run (`Path::available`) takes the scalar twin, so
@@ -35,7 +46,7 @@ fn run_avx512<T: LaneTask>(task: T) -> T::Output {
 pub fn run_on<T: LaneTask>(path: Path, task: T) -> T::Output {
     match path {
         #[cfg(target_arch = "x86_64")]
-        Path::Sse2 => task.run::<super::F64x2>(),
+        Path::Sse2 => task.run::<Sse2Lanes>(),
         #[cfg(target_arch = "x86_64")]
         Path::Avx2 if path.available() => {
             // SAFETY: the CPU has AVX2 (checked just above).

@@ -41,6 +41,16 @@
 //! `is_x86_feature_detected!`; otherwise SSE2, which every x86-64 CPU has; non-x86 targets
 //! take the scalar twin). The AVX types are only created inside `#[target_feature]` functions
 //! reached after that check (`dispatch.rs`); `F64x2` needs none. The wheel stays portable.
+//!
+//! # Two registers per group
+//!
+//! A path's lane type may be two registers side by side ([`Twin`](twin::Twin)): one group
+//! of seeds is then two independent chains of instructions, and the CPU overlaps them where
+//! one chain alone leaves its units waiting on latencies (the RK4's stages, the polynomials,
+//! the divisions). On SSE2 and AVX2 that is about a fifth faster on the first Zen generation
+//! (BENCHMARKS.md, session 19); AVX-512 keeps one register until a machine with it measures
+//! the twin (`dispatch.rs`, one line). Lane code must then stay inside its vector entry even
+//! when it grows: no `std::array::from_fn` ([`each`]) and no closures kept as values.
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod avx2;
@@ -57,6 +67,8 @@ pub mod source;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod sse2;
 pub mod trig;
+mod twin;
+pub(crate) use twin::Twin;
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
 
@@ -224,6 +236,20 @@ pub(crate) fn round_by_shifter<L: Lane>(t: L) -> (L, L) {
     (q, q - L::splat(SHIFTER))
 }
 
+/// `[f(0), ..., f(N - 1)]` for lane code: `std::array::from_fn` as a plain loop. `from_fn`
+/// goes through `try_from_fn`, which the compiler may leave out of line, and so out of the
+/// vector entry (module `dispatch`), once the code around it grows: with two registers per
+/// lane group (`Twin`), the RK4's and the controller's `from_fn` took a quarter of the lane
+/// loop's instructions (callgrind, session 19).
+#[inline(always)]
+pub(crate) fn each<L: Lane, const N: usize>(mut f: impl FnMut(usize) -> L) -> [L; N] {
+    let mut out = [L::splat(0.0); N];
+    for (i, v) in out.iter_mut().enumerate() {
+        *v = f(i);
+    }
+    out
+}
+
 /// Row `bits(idx) mod N` of `table` for every lane, one value per column ([`Lane::gather_rows`]).
 #[inline(always)]
 pub(crate) fn gather<L: Lane, const K: usize, const N: usize>(
@@ -239,11 +265,11 @@ pub(crate) fn gather<L: Lane, const K: usize, const N: usize>(
 pub enum Path {
     /// The scalar twin (`f64`, one lane).
     Scalar,
-    /// Two lanes of SSE2 (x86-64 only, where every CPU has it).
+    /// SSE2 (x86-64 only, where every CPU has it): four seeds, two registers of two lanes.
     Sse2,
-    /// Four lanes of AVX2 (x86-64 only).
+    /// AVX2 (x86-64 only): eight seeds, two registers of four lanes.
     Avx2,
-    /// Eight lanes of AVX-512F (x86-64 only).
+    /// AVX-512F (x86-64 only): eight seeds, one register.
     Avx512,
 }
 
@@ -276,13 +302,17 @@ impl Path {
         }
     }
 
-    /// The number of lanes.
+    /// The number of lanes: the seeds of one group (its lane type's `LANES`, `dispatch.rs`;
+    /// 1 for the scalar twin and for a path the target does not have).
     pub fn lanes(self) -> usize {
         match self {
-            Path::Scalar => 1,
-            Path::Sse2 => 2,
-            Path::Avx2 => 4,
-            Path::Avx512 => 8,
+            #[cfg(target_arch = "x86_64")]
+            Path::Sse2 => <dispatch::Sse2Lanes as Lane>::LANES,
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2 => <dispatch::Avx2Lanes as Lane>::LANES,
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => <dispatch::Avx512Lanes as Lane>::LANES,
+            _ => 1,
         }
     }
 

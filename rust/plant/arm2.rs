@@ -85,7 +85,8 @@ impl Arm2 {
     }
 
     // The arm's formulas, written once over `Lane` (issue 18): the `f64` methods of this file
-    // are their scalar instances, the lane loop runs them in 4 or 8 lanes.
+    // are their scalar instances, the lane loop runs them in 4 or 8 lanes
+    // (`lanes::Path::lanes`).
 
     /// `[M11, M12, M22]` (eq. 83) from `cos q2`.
     #[inline(always)]

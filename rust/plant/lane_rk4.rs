@@ -1,5 +1,5 @@
-//! A rigid arm's RK4 step over [`Lane`]s (issue 18, docs/SIMD.md): the closed loop of 4 or 8
-//! seeds at once integrates each lane's arm with it. With the arm's source
+//! A rigid arm's RK4 step over [`Lane`]s (issue 18, docs/SIMD.md): the closed loop of a group
+//! of seeds at once integrates each lane's arm with it. With the arm's source
 //! ([`PlantTrig`](crate::lanes::PlantTrig)) in one lane it is [`rk4`](super::rk4) of the arm bit
 //! for bit (the same operations, entry by entry, in the same order; tested below).
 
@@ -53,7 +53,14 @@ fn axpy<L: Lane, const N: usize>(
     c: f64,
 ) -> LaneState<L, N> {
     let c = L::splat(c);
-    std::array::from_fn(|b| std::array::from_fn(|i| x[b][i] + k[b][i] * c))
+    // Loops, not `array::from_fn` (`lanes::each`).
+    let mut out = *x;
+    for (o, k) in out.iter_mut().zip(k) {
+        for (v, k) in o.iter_mut().zip(k) {
+            *v = *v + *k * c;
+        }
+    }
+    out
 }
 
 /// Classical fourth-order Runge-Kutta of every lane's arm over `dt` in `substeps` equal steps,

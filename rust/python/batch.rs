@@ -116,6 +116,15 @@ pub fn lanes_taken_for(lanes: &str) -> PyResult<&'static str> {
     Ok(lane_path(lanes)?.map_or("off", Path::name))
 }
 
+/// The number of seeds one lane group of the path `lanes` holds (as `_lane_path` takes it;
+/// `"off"`: 1, one seed at a time). A batch takes its lane path only when every thread gets
+/// a full group. Private: for the tests, which would otherwise repeat the widths.
+#[pyfunction]
+#[pyo3(name = "_lane_width")]
+pub fn lane_width(lanes: &str) -> PyResult<usize> {
+    Ok(lane_path(lanes)?.map_or(1, Path::lanes))
+}
+
 /// Per-seed metrics of `controller` on `scenario` (JSON) for every seed, in order.
 /// `progress`, if given, is called with the number of seeds done (from the calling thread).
 /// With `record`, `trajectories` holds one dict of time series per seed. `lanes` picks the

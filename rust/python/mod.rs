@@ -42,6 +42,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lanes::lane_math, m)?)?;
     m.add_function(wrap_pyfunction!(batch::monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(batch::lanes_taken_for, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::lane_width, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::metrics, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_config, m)?)?;
     m.add_function(wrap_pyfunction!(controller::preset_config, m)?)?;

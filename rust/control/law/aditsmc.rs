@@ -78,7 +78,7 @@ impl<const N: usize> Law<N> for Aditsmc<N> {
     ) -> [L; N] {
         let gain = L::splat(self.ts * self.varsigma);
         let (h, rhs) = (&input.h, &input.rhs);
-        let v: [L; N] = std::array::from_fn(|i| rhs[i] - gain * h[i].abs() * sign_lanes(h[i]));
+        let v: [L; N] = crate::lanes::each(|i| rhs[i] - gain * h[i].abs() * sign_lanes(h[i]));
         mat_vec_lanes(input.cb_inv, &v)
     }
 }

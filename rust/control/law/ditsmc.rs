@@ -117,13 +117,13 @@ impl<const N: usize> Law<N> for Ditsmc<N> {
         let v: [L; N] = match p.switching {
             Switching::Constant => {
                 let beta = L::splat(p.beta);
-                std::array::from_fn(|i| rhs[i] - sign_lanes(h[i]) * beta)
+                crate::lanes::each(|i| rhs[i] - sign_lanes(h[i]) * beta)
             }
             Switching::Reaching => {
                 let ts = self.ts;
                 let (rate, gain) = (L::splat(-p.reach_rate * ts), L::splat(p.reach_gain * ts));
                 let lambda1 = L::splat(self.lambda1);
-                std::array::from_fn(|i| rhs[i] + (rate * h[i] - gain * sign_lanes(h[i])) / lambda1)
+                crate::lanes::each(|i| rhs[i] + (rate * h[i] - gain * sign_lanes(h[i])) / lambda1)
             }
         };
         mat_vec_lanes(input.cb_inv, &v)

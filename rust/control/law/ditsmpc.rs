@@ -194,7 +194,7 @@ impl<const N: usize> Law<N> for Ditsmpc<N> {
         let equivalent = mat_vec_lanes(input.cb_inv, &input.rhs);
         let surface = mat_vec_lanes(&gains.k_h, &input.h);
         let innovation = mat_vec_lanes(&gains.k_g, &input.innovation);
-        std::array::from_fn(|i| equivalent[i] - surface[i] - innovation[i])
+        crate::lanes::each(|i| equivalent[i] - surface[i] - innovation[i])
     }
 
     fn diagnostics(&self, gains: &PredictiveGains<N>) -> Vec<(&'static str, SMatrix<f64, N, N>)> {
