@@ -66,7 +66,8 @@ where
 /// has (AVX-512, AVX2, SSE2 on every x86-64 CPU; one seed at a time elsewhere). Since the
 /// surface's `pow` is the lane kernel's (session 15), eight AVX-512 lanes are faster than four
 /// AVX2 ones (59-62 against 82-87 ns per seed-step, BENCHMARKS.md, "Seeds in lanes (issue 18),
-/// session 15"); `monte_carlo_on` runs any path.
+/// session 15"); AVX2's groups of eight in two registers (session 19) have not been compared
+/// with AVX-512 on one machine. `monte_carlo_on` runs any path.
 pub fn default_lanes() -> Option<Path> {
     [Path::Avx512, Path::Avx2, Path::Sse2]
         .into_iter()
@@ -93,7 +94,7 @@ where
     scenario.check_batch_work(seeds.len())?;
     let pool = thread_pool(n_threads)?;
     let (plant, models) = prepare_cancellable(controller, scenario, Some(&pool), &control.cancel)?;
-    // Lanes only when every thread gets a full group: with fewer seeds, groups of 8 on fewer
+    // Lanes only when every thread gets a full group: with fewer seeds, groups of 4 or 8 on fewer
     // threads are slower than one seed per thread.
     // A path the CPU cannot run is its scalar twin (the same bits), and is reported as such.
     let lanes = lanes
@@ -532,7 +533,8 @@ mod tests {
         let c =
             Controller::new(Arm2::default(), ControllerConfig::stable(Method::Ditsmpc)).unwrap();
         let sc = scenario();
-        let seeds: Vec<u64> = (0..12).map(|k| k * 7 + 1).collect();
+        // 20 seeds: lanes on one and on two threads, with a group that is not full.
+        let seeds: Vec<u64> = (0..20).map(|k| k * 7 + 1).collect();
         let one = monte_carlo(&c, &sc, &seeds, Some(1), false, &BatchControl::default()).unwrap();
         let two = monte_carlo(&c, &sc, &seeds, Some(2), false, &BatchControl::default()).unwrap();
         assert_eq!(one, two);

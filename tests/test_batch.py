@@ -22,7 +22,8 @@ def assert_same(a, b):
 @pytest.mark.parametrize("method", ["ditsmc", "aditsmc", "ditsmpc"])
 def test_threads_do_not_change_results_and_rows_equal_simulate(method):
     c = Controller.stable(method)
-    seeds = [0, 5, 17, 2**40, 3]
+    # Enough seeds for lanes on two threads (a group is up to 8), with a group that is not full.
+    seeds = [0, 5, 17, 2**40, 3, *range(100, 112)]
     one = monte_carlo(c, SC, seeds, n_threads=1, progress=False)
     two = monte_carlo(c, SC, seeds, n_threads=2, progress=False)
     assert_same(one, two)
@@ -165,12 +166,14 @@ def test_an_uncovered_batch_runs_one_seed_at_a_time_and_says_so():
     c = Controller.stable("ditsmpc", model="measured")
     res = monte_carlo(c, SC, 16, n_threads=1, progress=False, lanes="sse2" if "sse2" in LANE_PATHS else "scalar")
     assert res.lanes == "off"
-    # One lane takes any number of seeds; fewer seeds than a full group per thread run one at
-    # a time.
+    # One lane takes any number of seeds.
     assert monte_carlo(Controller.stable("ditsmpc"), SC, 1, n_threads=1, progress=False, lanes="scalar").lanes == "scalar"
+
+
+def test_a_lane_path_takes_a_batch_from_one_full_group_per_thread():
     for path in LANE_PATHS:
-        width = ditsmpc._core._lane_width(path)
-        assert width == {"scalar": 1, "sse2": 4, "avx2": 8, "avx512": 8}[path]
+        width = ditsmpc._core._lane_width(path)  # the path's lane type's count (Rust)
+        assert width == 1 if path == "scalar" else width >= 2 and width & (width - 1) == 0
         if width > 1:
             assert monte_carlo(Controller.stable("ditsmpc"), SC, width - 1, n_threads=1, progress=False, lanes=path).lanes == "off"
         assert monte_carlo(Controller.stable("ditsmpc"), SC, width, n_threads=1, progress=False, lanes=path).lanes == path

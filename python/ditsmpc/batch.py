@@ -249,7 +249,7 @@ def monte_carlo(
         what is missing (docs/STORE.md).
     lanes : str, default "auto"
         Several seeds per core in SIMD lanes where the batch allows it (docs/SIMD.md): ``"auto"``
-        (the widest the CPU has: AVX-512, AVX2, else SSE2 on x86-64), ``"off"`` (one seed at a time), or a path this CPU runs
+        (the widest registers the CPU has: AVX-512, AVX2, else SSE2 on x86-64), ``"off"`` (one seed at a time), or a path this CPU runs
         (``"scalar"``, ``"sse2"``, ``"avx2"``, ``"avx512"``). Rows are the same bits on every
         path; ``MonteCarloResult.lanes`` says which ran.
 

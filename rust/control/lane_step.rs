@@ -80,18 +80,20 @@ pub struct LaneOutput<L: Lane, const N: usize> {
     pub failed: L::Mask,
 }
 
+#[inline(always)]
 fn splat<L: Lane, const N: usize>(v: &SVector<f64, N>) -> [L; N] {
     lanes::each(|i| L::splat(v[i]))
 }
 
-/// `old` in the lanes of `failed`, else `new` (a function, not a closure: lane code stays
+/// `old` in the lanes of `failed`, else `new` (the commit of a step) (a function, not a closure: lane code stays
 /// inside its vector entry, `lanes::each`).
 #[inline(always)]
-fn keep<L: Lane, const N: usize>(failed: L::Mask, old: &[L; N], new: &[L; N]) -> [L; N] {
+fn unless_failed<L: Lane, const N: usize>(failed: L::Mask, old: &[L; N], new: &[L; N]) -> [L; N] {
     lanes::each(|i| L::select(failed, old[i], new[i]))
 }
 
 /// Every lane `ok`.
+#[inline(always)]
 fn mask<L: Lane>(ok: bool) -> L::Mask {
     L::splat(f64::from(u8::from(ok))).gt(L::splat(0.0))
 }
@@ -276,9 +278,9 @@ impl<const N: usize, const K: usize> LanePlan<'_, N, K> {
         let failed = !finite;
         // The commit, lane by lane: a failed lane keeps its memory.
         *mem = LaneMemory {
-            f_prev: keep(failed, &mem.f_prev, &f),
-            current: keep(failed, &mem.current, &cd),
-            predicted: keep(failed, &mem.predicted, &predicted),
+            f_prev: unless_failed(failed, &mem.f_prev, &f),
+            current: unless_failed(failed, &mem.current, &cd),
+            predicted: unless_failed(failed, &mem.predicted, &predicted),
             has_prediction: mem.has_prediction | finite,
         };
         LaneOutput { tau, h, e, failed }

@@ -1,10 +1,11 @@
 //! Running generic lane code on a chosen path: the entry the lane loop of issue 18 will use.
 //! A task is a generic function of its lane type ([`LaneTask::run`]); [`run_on`]
-//! instantiates it for `f64`, for `F64x2` (SSE2, in the x86-64 baseline: no check) or, inside
-//! a `#[target_feature(enable = "avx2")]` (or `"avx512f"`) function reached only after the
-//! run-time check, for `F64x4` (`F64x8`). A caller never names the AVX types, so no safe code
-//! can create one on a CPU without the extension. Adding a path is its `Lane` type's file, its `Path` variant and one arm
-//! here.
+//! instantiates it for `f64`, for the SSE2 lane type (in the x86-64 baseline: no check) or,
+//! inside a `#[target_feature(enable = "avx2")]` (or `"avx512f"`) function reached only after
+//! the run-time check, for the AVX2 (AVX-512) one: the aliases below, one register or two
+//! side by side. A caller never names the AVX types, so no safe code can create one on a CPU
+//! without the extension. Adding a path is its `Lane` type's file, its `Path` variant, its
+//! alias and arm here and its arm in `Path::lanes`.
 
 use super::{Lane, Path};
 use crate::error::{Error, Result};

@@ -1,6 +1,7 @@
 //! Lanes: an `f64`-like type of `LANES` lanes, so that one kernel written once over [`Lane`]
 //! runs on one value (`f64`, the scalar twin) or on two, four or eight at a time (`F64x2`, SSE2;
-//! `F64x4`, AVX2; `F64x8`, AVX-512F), with the
+//! `F64x4`, AVX2; `F64x8`, AVX-512F; the SSE2 and AVX2 paths run two registers side by side,
+//! [`Twin`](twin::Twin)), with the
 //! SAME BITS in every lane. This is the foundation of issue 18 (seeds of a Monte Carlo batch
 //! in SIMD lanes): row `k` of a lane batch can equal the scalar run of seed `k` only if every
 //! operation on a lane rounds exactly as the scalar one does.
@@ -49,7 +50,7 @@
 //! one chain alone leaves its units waiting on latencies (the RK4's stages, the polynomials,
 //! the divisions). On SSE2 and AVX2 that is about a fifth faster on the first Zen generation
 //! (BENCHMARKS.md, session 19); AVX-512 keeps one register until a machine with it measures
-//! the twin (`dispatch.rs`, one line). Lane code must then stay inside its vector entry even
+//! the twin (docs/SIMD.md, item 10). Lane code must then stay inside its vector entry even
 //! when it grows: no `std::array::from_fn` ([`each`]) and no closures kept as values.
 
 #[cfg(target_arch = "x86_64")]
@@ -67,7 +68,9 @@ pub mod source;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod sse2;
 pub mod trig;
+#[cfg(target_arch = "x86_64")]
 mod twin;
+#[cfg(target_arch = "x86_64")]
 pub(crate) use twin::Twin;
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Not, Sub};
@@ -184,7 +187,12 @@ pub trait Lane:
                 col.as_mut()[lane] = *x;
             }
         }
-        cols.map(Self::from_array)
+        // A loop, not `array::map` (`each`).
+        let mut out = [Self::splat(0.0); K];
+        for (o, col) in out.iter_mut().zip(cols) {
+            *o = Self::from_array(col);
+        }
+        out
     }
     /// `|self|` with the sign bit of `sign` (`f64::copysign`).
     #[inline(always)]
@@ -279,7 +287,7 @@ impl Path {
     /// The vector paths, narrowest first (`ALL` without the scalar twin).
     pub const VECTOR: [Path; 3] = [Path::ALL[1], Path::ALL[2], Path::ALL[3]];
 
-    /// The widest path this CPU can run.
+    /// The widest path this CPU can run (by register: AVX-512, AVX2, SSE2).
     pub fn best() -> Path {
         Path::ALL
             .into_iter()
@@ -302,8 +310,9 @@ impl Path {
         }
     }
 
-    /// The number of lanes: the seeds of one group (its lane type's `LANES`, `dispatch.rs`;
-    /// 1 for the scalar twin and for a path the target does not have).
+    /// The number of lanes: the seeds of one group, its lane type's `LANES` (`dispatch.rs`),
+    /// whether or not this CPU can run the path (1 for the scalar twin, and for the x86 paths
+    /// on other targets).
     pub fn lanes(self) -> usize {
         match self {
             #[cfg(target_arch = "x86_64")]
@@ -500,10 +509,10 @@ mod tests {
         }
     }
 
-    /// The shift count of entry `i`: the same for the eight entries of each aligned group,
-    /// so that a lane batch of any width shares it.
+    /// The shift count of entry `i`: the same for the sixteen entries of each aligned group,
+    /// so that a lane batch of any width up to sixteen (two AVX-512 registers) shares it.
     fn shift(i: usize) -> u32 {
-        (i / 8 % 64) as u32
+        (i / 16 % 64) as u32
     }
 
     /// Every triple of specials (zeros, subnormals, MAX, inf, NaN with payloads, powers of
@@ -533,7 +542,7 @@ mod tests {
                 v.push(f64::from_bits(state));
             }
         }
-        let n = a.len() / 8 * 8;
+        let n = a.len() / 16 * 16;
         let scalar = run_on(Path::Scalar, Ops(&a[..n], &b[..n], &c[..n]));
         assert_eq!(scalar.len(), n);
         for path in testing::vector_paths_here("every operation") {

@@ -123,6 +123,7 @@ impl<L: Lane, const M: usize> Lane for Twin<L, M> {
     }
     #[inline(always)]
     fn from_array(a: [f64; M]) -> Self {
+        const { assert!(M == 2 * L::LANES) };
         let (mut lo, mut hi) = (L::splat(0.0).to_array(), L::splat(0.0).to_array());
         lo.as_mut().copy_from_slice(&a[..L::LANES]);
         hi.as_mut().copy_from_slice(&a[L::LANES..]);
@@ -130,6 +131,7 @@ impl<L: Lane, const M: usize> Lane for Twin<L, M> {
     }
     #[inline(always)]
     fn to_array(self) -> [f64; M] {
+        const { assert!(M == 2 * L::LANES) };
         let mut a = [0.0; M];
         a[..L::LANES].copy_from_slice(self.0.to_array().as_ref());
         a[L::LANES..].copy_from_slice(self.1.to_array().as_ref());
